@@ -1,0 +1,1 @@
+"""Graph launcher, MCAP recorder and player, in-process runner, plots and configs for the VTVL SIL."""
