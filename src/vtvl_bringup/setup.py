@@ -30,9 +30,9 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            'recorder = vtvl_bringup.recorder_node:main',
-            'player = vtvl_bringup.player_node:main',
-            'open_loop = vtvl_bringup.open_loop_node:main'
+            'vtvl_recorder = vtvl_bringup.recorder_node:main',
+            'vtvl_player = vtvl_bringup.player_node:main',
+            'vtvl_open_loop = vtvl_bringup.open_loop_node:main'
         ],
     },
 )

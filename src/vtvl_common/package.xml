@@ -3,7 +3,7 @@
 <package format="3">
   <name>vtvl_common</name>
   <version>0.1.0</version>
-  <description>ROS-free shared math (quaternions, parameter schemas, lockstep helpers) and the one place that converts to and from ROS messages.</description>
+  <description>Shared ROS-free math and schemas, plus the one place that converts to and from ROS messages.</description>
   <maintainer email="maintainers@vtvl-sil.invalid">VTVL SIL maintainers</maintainer>
   <license>Apache-2.0</license>
 

@@ -1,7 +1,5 @@
 """ament_python package vtvl_common: builds with colcon and installs editable with pip."""
 
-import os
-
 from setuptools import find_packages, setup
 
 PACKAGE = "vtvl_common"
@@ -19,11 +17,9 @@ setup(
     zip_safe=True,
     maintainer="VTVL SIL maintainers",
     maintainer_email="maintainers@vtvl-sil.invalid",
-    description="ROS-free shared math (quaternions, parameter schemas, lockstep helpers) and the one place that converts to and from ROS messages.",
+    description="Shared ROS-free math and schemas, plus the one place that converts to and from ROS messages.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [
-            
-        ],
+        "console_scripts": [],
     },
 )

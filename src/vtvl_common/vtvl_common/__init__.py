@@ -1,1 +1,1 @@
-"""ROS-free shared math (quaternions, parameter schemas, lockstep helpers) and the one place that converts to and from ROS messages."""
+"""Shared ROS-free math and schemas, plus the one place that converts to and from ROS messages."""

@@ -295,8 +295,9 @@ def load_params_file(path: str | Path, node_name: str) -> dict[str, Any]:
     return flat
 
 
-def load_config(cls: type, paths: list[str | Path] | tuple[str | Path, ...], node_name: str,
-                overrides: dict[str, Any] | None = None) -> Any:
+def load_config(
+    cls: type, paths: list[str | Path] | tuple[str | Path, ...], node_name: str, overrides: dict[str, Any] | None = None
+) -> Any:
     """Load and validate ``cls`` from one or more parameter files (later files win), then overrides.
 
     Each file is validated on its own so that an error names the file that holds the bad key.
@@ -315,3 +316,21 @@ def load_config(cls: type, paths: list[str | Path] | tuple[str | Path, ...], nod
 def replace(obj: Any, **changes: Any) -> Any:
     """``dataclasses.replace`` re-exported for convenience."""
     return dataclasses.replace(obj, **changes)
+
+
+def nest(flat: dict[str, Any]) -> dict[str, Any]:
+    """Dotted keys back into nested dicts (the layout of a ROS 2 parameter file)."""
+    out: dict[str, Any] = {}
+    for key, value in flat.items():
+        d = out
+        *groups, leaf = key.split(".")
+        for g in groups:
+            d = d.setdefault(g, {})
+        d[leaf] = list(value) if isinstance(value, tuple) else value
+    return out
+
+
+def params_yaml(nodes: dict[str, dict[str, Any]]) -> str:
+    """A ROS 2 parameter file for several nodes: ``{node: {dotted key: value}}`` -> YAML text."""
+    doc = {node: {"ros__parameters": nest(flat)} for node, flat in nodes.items()}
+    return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)

@@ -23,22 +23,39 @@ DEG = math.pi / 180.0
 class AirframeConfig:
     """Finless airframe: a body tube with a nose cone (paper A.1), without motors."""
 
-    body_diameter_m: float = spec(0.076, "m", 0.01, 1.0, "outer diameter of the body tube; aerodynamic reference diameter")
+    body_diameter_m: float = spec(
+        0.076, "m", 0.01, 1.0, "outer diameter of the body tube; aerodynamic reference diameter"
+    )
     body_length_m: float = spec(0.60, "m", 0.05, 10.0, "length of the cylindrical body tube (tail to nose shoulder)")
     nose_length_m: float = spec(0.18, "m", 0.01, 3.0, "length of the nose cone")
     nose_shape: str = spec("ogive", "", doc="nose cone shape", choices=("ogive", "conical", "ellipsoid"))
-    surface_roughness_m: float = spec(20e-6, "m", 0.0, 1e-3, "equivalent sand-grain roughness of the skin (skin friction)")
-    dry_mass_kg: float = spec(0.55, "kg", 0.01, 100.0, "mass of the airframe, avionics, gimbal, wheel and legs, without motors", lo_open=True)
+    surface_roughness_m: float = spec(
+        20e-6, "m", 0.0, 1e-3, "equivalent sand-grain roughness of the skin (skin friction)"
+    )
+    dry_mass_kg: float = spec(
+        0.55, "kg", 0.01, 100.0, "mass of the airframe, avionics, gimbal, wheel and legs, without motors", lo_open=True
+    )
     dry_cg_from_tail_m: float = spec(0.28, "m", 0.0, 10.0, "centre of mass of the dry airframe, from the tail")
-    dry_inertia_transverse_kg_m2: float = spec(0.020, "kg*m^2", 0.0, 100.0, "dry moment of inertia about a transverse (x or y) axis through the dry CG", lo_open=True)
-    dry_inertia_axial_kg_m2: float = spec(4.5e-4, "kg*m^2", 0.0, 10.0, "dry moment of inertia about the centre line (z)", lo_open=True)
+    dry_inertia_transverse_kg_m2: float = spec(
+        0.020,
+        "kg*m^2",
+        0.0,
+        100.0,
+        "dry moment of inertia about a transverse (x or y) axis through the dry CG",
+        lo_open=True,
+    )
+    dry_inertia_axial_kg_m2: float = spec(
+        4.5e-4, "kg*m^2", 0.0, 10.0, "dry moment of inertia about the centre line (z)", lo_open=True
+    )
 
 
 @dataclass(frozen=True)
 class AscentMotorConfig:
     """The gimballed ascent motor; ignites at t = 0."""
 
-    eng_file: str = spec("motors/Estes_F15.eng", "", doc="RASP .eng thrust curve (relative to the config file's folder)")
+    eng_file: str = spec(
+        "motors/Estes_F15.eng", "", doc="RASP .eng thrust curve (relative to the config file's folder)"
+    )
     aft_end_from_tail_m: float = spec(0.0, "m", -0.5, 10.0, "position of the motor's nozzle end, from the tail")
 
 
@@ -46,7 +63,9 @@ class AscentMotorConfig:
 class LandingMotorConfig:
     """The landing motor; fires on /guidance/motor after its ignition delay. Shares the gimbal mount."""
 
-    eng_file: str = spec("motors/Estes_F15.eng", "", doc="RASP .eng thrust curve (relative to the config file's folder)")
+    eng_file: str = spec(
+        "motors/Estes_F15.eng", "", doc="RASP .eng thrust curve (relative to the config file's folder)"
+    )
     aft_end_from_tail_m: float = spec(0.0, "m", -0.5, 10.0, "position of the motor's nozzle end, from the tail")
     ignition_delay_s: float = spec(0.1, "s", 0.0, 5.0, "delay from the fire command to first thrust")
     enabled: bool = spec(True, "", doc="whether the vehicle carries a landing motor")
@@ -56,10 +75,14 @@ class LandingMotorConfig:
 class GimbalConfig:
     """Thrust-vector gimbal, eqs. 21-24."""
 
-    limit_rad: float = spec(5.0 * DEG, "rad", 0.0, 0.5, "maximum deflection of the thrust vector from the centre line", lo_open=True)
+    limit_rad: float = spec(
+        5.0 * DEG, "rad", 0.0, 0.5, "maximum deflection of the thrust vector from the centre line", lo_open=True
+    )
     delay_s: float = spec(0.07, "s", 0.0, 1.0, "command delay of eq. 21")
     sample_s: float = spec(0.02, "s", 0.001, 1.0, "sampling grid of eq. 21 (round(t - delay, sample))")
-    pivot_from_tail_m: float = spec(0.0, "m", -0.5, 10.0, "gimbal pivot = point of thrust application (COT), from the tail")
+    pivot_from_tail_m: float = spec(
+        0.0, "m", -0.5, 10.0, "gimbal pivot = point of thrust application (COT), from the tail"
+    )
 
 
 @dataclass(frozen=True)
@@ -76,22 +99,38 @@ class WheelConfig:
 class LegsConfig:
     """Landing legs / ground contact."""
 
-    touchdown_speed_limit_m_s: float = spec(1.5, "m/s", 0.0, 100.0, "touchdown speed above which the landing is reported hard")
-    touchdown_tilt_limit_rad: float = spec(10.0 * DEG, "rad", 0.0, math.pi, "tilt above which the landing is reported tipped over")
+    touchdown_speed_limit_m_s: float = spec(
+        1.5, "m/s", 0.0, 100.0, "touchdown speed above which the landing is reported hard"
+    )
+    touchdown_tilt_limit_rad: float = spec(
+        10.0 * DEG, "rad", 0.0, math.pi, "tilt above which the landing is reported tipped over"
+    )
 
 
 @dataclass(frozen=True)
 class ImuConfig:
     """Gyroscope and accelerometer, eqs. 82-85."""
 
-    rate_hz: float = spec(200.0, "Hz", 1.0, 2000.0, "IMU sample rate (a divisor of the sim's 1/tick_s * k grid is not required)")
+    rate_hz: float = spec(
+        200.0, "Hz", 1.0, 2000.0, "IMU sample rate (a divisor of the sim's 1/tick_s * k grid is not required)"
+    )
     gyro_noise_std_rad_s: float = spec(0.003, "rad/s", 0.0, 1.0, "white noise standard deviation per gyro sample")
-    gyro_bias_rad_s: tuple = spec((0.002, -0.001, 0.0015), "rad/s", -1.0, 1.0, "constant gyro bias (fixed part), body axes")
-    gyro_bias_turn_on_std_rad_s: float = spec(0.0, "rad/s", 0.0, 1.0, "per-run random turn-on gyro bias standard deviation (drawn from the seed)")
+    gyro_bias_rad_s: tuple = spec(
+        (0.002, -0.001, 0.0015), "rad/s", -1.0, 1.0, "constant gyro bias (fixed part), body axes"
+    )
+    gyro_bias_turn_on_std_rad_s: float = spec(
+        0.0, "rad/s", 0.0, 1.0, "per-run random turn-on gyro bias standard deviation (drawn from the seed)"
+    )
     gyro_range_rad_s: float = spec(34.9, "rad/s", 0.1, 1000.0, "gyro saturation (|omega| clipped per axis)")
-    accel_noise_std_m_s2: float = spec(0.05, "m/s^2", 0.0, 10.0, "white noise standard deviation per accelerometer sample")
-    accel_bias_m_s2: tuple = spec((0.03, -0.02, 0.04), "m/s^2", -5.0, 5.0, "constant accelerometer bias (fixed part), body axes")
-    accel_bias_turn_on_std_m_s2: float = spec(0.0, "m/s^2", 0.0, 5.0, "per-run random turn-on accelerometer bias standard deviation")
+    accel_noise_std_m_s2: float = spec(
+        0.05, "m/s^2", 0.0, 10.0, "white noise standard deviation per accelerometer sample"
+    )
+    accel_bias_m_s2: tuple = spec(
+        (0.03, -0.02, 0.04), "m/s^2", -5.0, 5.0, "constant accelerometer bias (fixed part), body axes"
+    )
+    accel_bias_turn_on_std_m_s2: float = spec(
+        0.0, "m/s^2", 0.0, 5.0, "per-run random turn-on accelerometer bias standard deviation"
+    )
     accel_range_m_s2: float = spec(156.9, "m/s^2", 1.0, 2000.0, "accelerometer range (each axis clipped to +-range)")
 
 
@@ -110,7 +149,9 @@ class AtmosphereConfig:
     pad_altitude_m: float = spec(0.0, "m", -400.0, 5000.0, "geopotential altitude of the pad above sea level")
     sea_level_pressure_pa: float = spec(101325.0, "Pa", 80000.0, 110000.0, "ISA sea-level pressure")
     sea_level_temperature_k: float = spec(288.15, "K", 200.0, 330.0, "ISA sea-level temperature")
-    latitude_rad: float = spec(52.0 * DEG, "rad", -math.pi / 2, math.pi / 2, "latitude of the pad (earth-rate direction, eq. 84)")
+    latitude_rad: float = spec(
+        52.0 * DEG, "rad", -math.pi / 2, math.pi / 2, "latitude of the pad (earth-rate direction, eq. 84)"
+    )
 
 
 @dataclass(frozen=True)
@@ -118,11 +159,15 @@ class WindConfig:
     """Steady wind, seeded turbulence and an optional discrete gust; airspeed = v - wind."""
 
     speed_m_s: float = spec(0.0, "m/s", 0.0, 50.0, "steady wind speed at the reference height")
-    from_direction_rad: float = spec(0.0, "rad", -2 * math.pi, 2 * math.pi, "direction the wind blows FROM, clockwise from north (y)")
+    from_direction_rad: float = spec(
+        0.0, "rad", -2 * math.pi, 2 * math.pi, "direction the wind blows FROM, clockwise from north (y)"
+    )
     reference_height_m: float = spec(10.0, "m", 0.1, 1000.0, "height at which speed_m_s applies (power-law profile)")
     shear_exponent: float = spec(0.14, "-", 0.0, 1.0, "power-law shear exponent (0: uniform)")
     turbulence: str = spec("dryden", "", doc="turbulence model", choices=("none", "dryden"))
-    turbulence_intensity_m_s: float = spec(0.0, "m/s", 0.0, 20.0, "RMS turbulence velocity (0: off); MIL-HDBK-1797 light ~ 0.1 x wind speed")
+    turbulence_intensity_m_s: float = spec(
+        0.0, "m/s", 0.0, 20.0, "RMS turbulence velocity (0: off); MIL-HDBK-1797 light ~ 0.1 x wind speed"
+    )
     gust_start_s: float = spec(-1.0, "s", -1.0, 1e4, "start of the 1-cosine gust (negative: no gust)")
     gust_duration_s: float = spec(1.0, "s", 0.01, 100.0, "gust duration", lo_open=True)
     gust_amplitude_m_s: tuple = spec((0.0, 0.0, 0.0), "m/s", -50.0, 50.0, "peak gust velocity, navigation frame (ENU)")
@@ -162,3 +207,25 @@ class VehicleConfig:
         ratio = self.gimbal.sample_s / self.integration.tick_s
         if abs(ratio - round(ratio)) > 1e-9:
             raise ValueError("gimbal.sample_s must be a whole multiple of integration.tick_s")
+
+
+@dataclass(frozen=True)
+class SimRunConfig:
+    """Run-time parameters of the sim node (lockstep, faults, outputs); not part of the vehicle."""
+
+    seed: int = spec(0, "-", 0, 2**31 - 1, "run seed: sensor noise, turbulence and turn-on biases")
+    config_dir: str = spec("", "", doc="folder against which relative motor paths are resolved ('' = working dir)")
+    lockstep_inputs: str = spec(
+        "", "", doc="comma-separated topics awaited every tick, e.g. '/control/cmd,/guidance/motor'"
+    )
+    lockstep_timeout_s: float = spec(2.0, "s", 0.001, 600.0, "wall-clock wait for a tick's inputs before it is a fault")
+    on_timeout: str = spec("continue", "", doc="after a lockstep timeout", choices=("continue", "abort"))
+    recorder_window_ticks: int = spec(
+        0, "-", 0, 100000, "max ticks the sim may run ahead of /recorder/progress (0: no recorder)"
+    )
+    recorder_timeout_s: float = spec(10.0, "s", 0.1, 600.0, "wall-clock wait for the recorder before it is a fault")
+    wait_subscribers: str = spec("", "", doc="'topic=count,...' subscribers that must be matched before tick 0")
+    start_timeout_s: float = spec(30.0, "s", 0.1, 600.0, "wall-clock wait for the graph to connect before tick 0")
+    realtime: bool = spec(False, "", doc="free-running mode: ticks paced by the wall clock, inputs not awaited")
+    summary_path: str = spec("", "", doc="write the flight summary JSON here at the end ('' = don't)")
+    progress_interval_s: float = spec(1.0, "s", 0.0, 3600.0, "sim-time interval of PROGRESS lines on stdout (0: none)")

@@ -1,0 +1,127 @@
+#!/usr/bin/env python3
+"""Fly the VTVL rocket through the ROS 2 node graph: sim, controller and recorder as separate processes.
+
+    scripts/run_sil.py                           # default flight, recorded to runs/<date>-seed0/bag
+    scripts/run_sil.py --seed 3 --wind-speed 4 --summary-json out.json
+    scripts/run_sil.py --controller open_loop --open-loop fire_landing_at_s=8.0
+    scripts/run_sil.py --config my_vehicle.yaml --set airframe.dry_mass_kg=0.6
+
+Exit status: 0 completed flight, 1 failed run (a node died, wall-clock timeout), 2 bad configuration,
+3 graph did not connect, 4 aborted by a fault, 130/143 interrupted (SIGINT/SIGTERM).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _venv
+
+_venv.ensure()
+
+import yaml  # noqa: E402
+
+from vtvl_bringup import sil  # noqa: E402
+
+
+def _kv(text: str) -> tuple[str, object]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    return key.strip(), yaml.safe_load(value)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seed", type=int, default=0, help="run seed (sensor noise, turbulence); default 0")
+    ap.add_argument(
+        "--config",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="ROS 2 parameter file(s) overriding the reference vehicle (vtvl_sim: ros__parameters:)",
+    )
+    ap.add_argument(
+        "--set",
+        type=_kv,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override one vehicle parameter, e.g. wind.turbulence_intensity_m_s=1.0",
+    )
+    ap.add_argument(
+        "--controller",
+        default="none",
+        choices=sil.CONTROLLERS,
+        help="controller node: none (open loop, zero command) or open_loop (a command profile node)",
+    )
+    ap.add_argument(
+        "--open-loop",
+        type=_kv,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="open_loop node parameter, e.g. fire_landing_at_s=8.5 or moment_amplitude_nm=[0.01,0,0]",
+    )
+    ap.add_argument("--wind-speed", type=float, metavar="M_S", help="steady wind speed at 10 m (m/s)")
+    ap.add_argument("--bag", type=Path, metavar="DIR", help="bag directory (default: <run dir>/bag)")
+    ap.add_argument("--no-bag", action="store_true", help="do not record")
+    ap.add_argument("--run-dir", type=Path, metavar="DIR", help="run folder (default: runs/<date>-<time>-seed<N>)")
+    ap.add_argument("--summary-json", type=Path, metavar="FILE", help="also write the summary here")
+    ap.add_argument("--max-time", type=float, metavar="S", help="end the flight at this sim time")
+    ap.add_argument(
+        "--lockstep-timeout",
+        type=float,
+        default=2.0,
+        metavar="S",
+        help="wall-clock wait for a tick's inputs before it is a fault (default 2)",
+    )
+    ap.add_argument("--on-timeout", choices=("continue", "abort"), default="continue")
+    ap.add_argument("--wall-timeout", type=float, default=600.0, metavar="S", help="give up after this wall time")
+    ap.add_argument("--realtime", action="store_true", help="free-running mode paced by the wall clock")
+    ap.add_argument("--plot", action="store_true", help="write PNG plots of the bag into <run dir>/plots")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    a = ap.parse_args(argv)
+
+    overrides = dict(a.set)
+    if a.wind_speed is not None:
+        overrides["wind.speed_m_s"] = a.wind_speed
+    if a.max_time is not None:
+        overrides["integration.max_time_s"] = a.max_time
+    opts = sil.SilOptions(
+        seed=a.seed,
+        config_files=a.config,
+        overrides=overrides,
+        controller=a.controller,
+        open_loop=dict(a.open_loop),
+        bag=a.bag,
+        record=not a.no_bag,
+        run_dir=a.run_dir,
+        summary_json=a.summary_json,
+        lockstep_timeout_s=a.lockstep_timeout,
+        on_timeout=a.on_timeout,
+        wall_timeout_s=a.wall_timeout,
+        realtime=a.realtime,
+        progress=not a.quiet and sys.stderr.isatty(),
+    )
+    rc, summary = sil.run(opts)
+    if rc == sil.EXIT_CONFIG:
+        print(f"run_sil: configuration error: {summary['error']}", file=sys.stderr)
+        return rc
+    print(sil.format_summary(summary))
+    if a.plot and summary.get("bag") and rc == 0:
+        from vtvl_bringup.plot import plot_bag
+
+        out = Path(summary["run_dir"]) / "plots"
+        files = plot_bag(Path(summary["bag"]), out)
+        print(f"plots: {len(files)} PNG files in {out}")
+    if a.summary_json:
+        print(f"summary: {a.summary_json}")
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())

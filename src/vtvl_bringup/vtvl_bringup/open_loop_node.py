@@ -1,0 +1,65 @@
+"""``vtvl_open_loop`` node: answers every /clock tick with /control/cmd and /guidance/motor stamped on
+that tick, from :class:`vtvl_bringup.open_loop.OpenLoopCommander`."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import rclpy
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from vtvl_bringup.open_loop import OpenLoopCommander, OpenLoopConfig
+from vtvl_common.params import ConfigError
+from vtvl_common.ros import conversions as cv
+from vtvl_common.ros.params import declare_schema, read_schema
+from vtvl_common.ros.qos import LOCKSTEP_QOS
+
+
+class OpenLoopNode(Node):
+    def __init__(self) -> None:
+        super().__init__("vtvl_open_loop")
+        declare_schema(self, OpenLoopConfig)
+        self.cfg: OpenLoopConfig = read_schema(self, OpenLoopConfig)
+        self.core = OpenLoopCommander(self.cfg)
+        self.cmd_pub = self.create_publisher(Vector3Stamped, "/control/cmd", LOCKSTEP_QOS)
+        self.motor_pub = self.create_publisher(JointState, "/guidance/motor", LOCKSTEP_QOS)
+        self.create_subscription(Clock, "/clock", self.on_clock, LOCKSTEP_QOS)
+        self.last_ns = -1
+
+    def on_clock(self, msg: Clock) -> None:
+        t_ns = cv.stamp_ns(msg.clock)
+        if t_ns <= self.last_ns:
+            return  # a transient-local replay of a tick already answered
+        self.last_ns = t_ns
+        t_s = t_ns * 1e-9
+        if 0.0 <= self.cfg.silent_after_s <= t_s:
+            return
+        if self.cfg.processing_delay_s > 0.0:
+            time.sleep(self.cfg.processing_delay_s)  # deliberate: this node simulates a slow computation
+        u, fire = self.core.step(t_s)
+        self.cmd_pub.publish(cv.cmd_msg(t_ns, u))
+        self.motor_pub.publish(cv.motor_msg(t_ns, fire))
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    rc = 0
+    try:
+        node = OpenLoopNode()
+        rclpy.spin(node)
+    except ConfigError as exc:
+        print(f"vtvl_open_loop: configuration error: {exc}", file=sys.stderr)
+        rc = 2
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        rclpy.try_shutdown()
+    sys.exit(rc)
+
+
+if __name__ == "__main__":
+    main()

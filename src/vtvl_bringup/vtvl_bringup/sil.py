@@ -1,0 +1,285 @@
+"""One software-in-the-loop flight through the node graph (what ``scripts/run_sil.py`` runs).
+
+Validates the whole configuration before any process starts (exit 2 naming file, key and reason), starts
+the recorder, the chosen controller and the sim as separate processes on an isolated domain, shows
+progress, stops every process it started, and returns the summary.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from vtvl_bringup import paths
+from vtvl_bringup.launcher import DomainLease, Graph, executable
+from vtvl_bringup.open_loop import OpenLoopConfig
+from vtvl_common.params import ConfigError, flatten, from_flat, load_params_file, params_yaml
+from vtvl_sim.config import SimRunConfig, VehicleConfig
+from vtvl_sim.motor import EngError, load_eng
+
+EXIT_OK, EXIT_FAIL, EXIT_CONFIG, EXIT_GRAPH, EXIT_ABORT = 0, 1, 2, 3, 4
+CONTROLLERS = ("none", "open_loop")
+#: every topic the recorder takes (DESIGN.md §5)
+RECORDED_TOPICS = {
+    "/clock": "rosgraph_msgs/msg/Clock",
+    "/imu": "sensor_msgs/msg/Imu",
+    "/baro": "sensor_msgs/msg/FluidPressure",
+    "/truth/odom": "nav_msgs/msg/Odometry",
+    "/truth/actuators": "sensor_msgs/msg/JointState",
+    "/vehicle/events": "diagnostic_msgs/msg/DiagnosticArray",
+    "/control/cmd": "geometry_msgs/msg/Vector3Stamped",
+    "/guidance/motor": "sensor_msgs/msg/JointState",
+}
+SIM_TOPICS = ("/clock", "/imu", "/baro", "/truth/odom", "/truth/actuators", "/vehicle/events")
+
+
+@dataclass
+class SilOptions:
+    """Options of one run (the CLI's flags)."""
+
+    seed: int = 0
+    config_files: list[Path] = field(default_factory=list)
+    overrides: dict[str, Any] = field(default_factory=dict)
+    controller: str = "none"
+    open_loop: dict[str, Any] = field(default_factory=dict)
+    bag: Path | None = None
+    record: bool = True
+    run_dir: Path | None = None
+    summary_json: Path | None = None
+    lockstep_timeout_s: float = 2.0
+    on_timeout: str = "continue"
+    wall_timeout_s: float = 600.0
+    start_timeout_s: float = 30.0
+    realtime: bool = False
+    progress: bool = True
+
+
+@dataclass
+class Prepared:
+    """A validated run: the config, resolved motor paths and the parameter file contents."""
+
+    vehicle: VehicleConfig
+    sources: list[Path]
+    params: dict[str, dict[str, Any]]
+
+
+def prepare(opts: SilOptions) -> Prepared:
+    """Validate everything a run needs; raises ConfigError / EngError before any process starts."""
+    if opts.controller not in CONTROLLERS:
+        raise ConfigError("--controller", "", f"unknown controller {opts.controller!r}; choose from {CONTROLLERS}")
+    sources = [paths.default_vehicle_config(), *opts.config_files]
+    flat: dict[str, Any] = {}
+    origin: dict[str, Path] = {}
+    for src in sources:
+        part = load_params_file(src, "vtvl_sim")
+        from_flat(VehicleConfig, {**flat, **part}, source=str(src))  # names the file that holds a bad key
+        flat.update(part)
+        origin.update(dict.fromkeys(part, Path(src)))
+    if opts.overrides:
+        from_flat(VehicleConfig, {**flat, **opts.overrides}, source="command line")
+        flat.update(opts.overrides)
+    vehicle = from_flat(VehicleConfig, flat, source=str(sources[-1]))
+    # motor files resolve against the folder of the file that named them
+    resolved = flatten(vehicle)
+    for key in ("ascent_motor.eng_file", "landing_motor.eng_file"):
+        if key == "landing_motor.eng_file" and not vehicle.landing_motor.enabled:
+            continue
+        base = origin.get(key, sources[0]).parent
+        path = (base / resolved[key]).resolve()
+        if not path.is_file():
+            raise ConfigError(str(origin.get(key, sources[0])), key, f"motor file not found: {path}")
+        load_eng(path)  # a malformed .eng raises EngError naming file and line
+        resolved[key] = str(path)
+    vehicle = from_flat(VehicleConfig, resolved, source="resolved configuration")
+    ol = from_flat(OpenLoopConfig, opts.open_loop, source="--open-loop")
+    run = SimRunConfig(
+        seed=opts.seed,
+        lockstep_timeout_s=opts.lockstep_timeout_s,
+        on_timeout=opts.on_timeout,
+        start_timeout_s=opts.start_timeout_s,
+        realtime=opts.realtime,
+    )
+    return Prepared(
+        vehicle, sources, {"vtvl_sim": flatten(vehicle), "run": flatten(run), "vtvl_open_loop": flatten(ol)}
+    )
+
+
+def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
+    """Run one flight through the graph. Returns (exit status, summary)."""
+    try:
+        prep = prepare(opts)
+    except (ConfigError, EngError) as exc:
+        return EXIT_CONFIG, {"completed": False, "end_reason": "config_error", "error": str(exc)}
+
+    run_dir = Path(opts.run_dir or paths.new_run_dir(opts.seed)).resolve()
+    run_dir.mkdir(parents=True, exist_ok=True)
+    bag = Path(opts.bag).resolve() if opts.bag else run_dir / "bag"
+    summary_path = run_dir / "sim_summary.json"
+    with_ctrl = opts.controller != "none"
+    inputs = ["/control/cmd", "/guidance/motor"] if with_ctrl else []
+    # who must be matched before tick 0: the recorder on every sim topic, the controller on /clock
+    want = {t: int(opts.record) for t in SIM_TOPICS}
+    want["/clock"] += int(with_ctrl)
+    run_params = dict(prep.params["run"])
+    run_params.update(
+        {
+            "lockstep_inputs": ",".join(inputs),
+            "recorder_window_ticks": 50 if opts.record else 0,
+            "wait_subscribers": ",".join(f"{t}={n}" for t, n in want.items() if n > 0),
+            "summary_path": str(summary_path),
+            "config_dir": str(run_dir),
+        }
+    )
+    sim_params = {**prep.params["vtvl_sim"], **{f"run.{k}": v for k, v in run_params.items()}}
+    nodes = {
+        "vtvl_sim": sim_params,
+        "vtvl_open_loop": prep.params["vtvl_open_loop"],
+        "vtvl_recorder": {
+            "bag_path": str(bag),
+            "topics": list(RECORDED_TOPICS),
+            "types": list(RECORDED_TOPICS.values()),
+        },
+    }
+    params_file = run_dir / "params.yaml"
+    params_file.write_text(params_yaml(nodes))
+
+    stop = threading.Event()
+    stop_reason: list[str] = []
+
+    def on_signal(signum, _frame):
+        stop_reason.append(signal.Signals(signum).name)
+        stop.set()
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    lease = DomainLease()
+    graph = Graph(run_dir, lease.domain_id)
+    bar = _Progress(prep.vehicle.integration.max_time_s, enabled=opts.progress)
+    wall0 = time.monotonic()
+    sim_rc: int | None = None
+    try:
+        ros = ["--ros-args", "--params-file", str(params_file), "--log-level", "warn"]
+        if opts.record:
+            graph.start("recorder", [executable("vtvl_recorder"), *ros], stop_order=2)
+        if with_ctrl:
+            graph.start(opts.controller, [executable("vtvl_open_loop"), *ros], stop_order=1)
+        sim = graph.start("sim", [executable("vtvl_sim"), *ros], expected_exit=True, on_line=bar.feed)
+        sim_rc = graph.wait(sim, opts.wall_timeout_s, stop)
+    finally:
+        bar.close()
+        codes = graph.stop_all()
+        lease.close()
+        for s, h in old.items():
+            signal.signal(s, h)
+    wall = time.monotonic() - wall0
+
+    summary: dict[str, Any] = {}
+    if summary_path.exists():
+        summary = json.loads(summary_path.read_text())
+    summary.update(
+        {
+            "run_dir": str(run_dir),
+            "bag": str(bag) if opts.record else None,
+            "wall_time_s": wall,
+            "process_exit_codes": codes,
+            "domain_id": graph.env["ROS_DOMAIN_ID"],
+        }
+    )
+    if summary.get("sim_time_s"):
+        summary["real_time_factor"] = summary["sim_time_s"] / wall
+    dead = [
+        p
+        for p in graph.procs
+        if p.essential
+        and not p.expected_exit
+        and codes.get(p.name) not in (0, None)
+        and p.popen.returncode not in (0, -2, 130)
+    ]
+    if stop.is_set():
+        rc = 130 if stop_reason and stop_reason[0] == "SIGINT" else 143
+        summary.update(completed=False, end_reason=f"interrupted ({stop_reason[0]})")
+    elif sim_rc is None:
+        died = [p.name for p in graph.dead()] or [p.name for p in dead]
+        why = f"node(s) died: {', '.join(died)}" if died else f"wall-clock timeout {opts.wall_timeout_s} s"
+        summary.update(completed=False, end_reason=why)
+        for p in graph.procs:
+            if p.name in died:
+                summary.setdefault("logs", {})[p.name] = "".join(p.lines[-20:])
+        rc = EXIT_FAIL
+    elif sim_rc != 0:
+        summary.update(completed=False)
+        summary.setdefault("end_reason", f"sim exited with {sim_rc}")
+        summary["logs"] = {"sim": "".join(sim.lines[-20:])}
+        rc = sim_rc if sim_rc in (EXIT_CONFIG, EXIT_GRAPH, EXIT_ABORT) else EXIT_FAIL
+    else:
+        rc = EXIT_OK if summary.get("completed") else EXIT_FAIL
+    if opts.summary_json:
+        Path(opts.summary_json).write_text(json.dumps(summary, indent=2))
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    return rc, summary
+
+
+class _Progress:
+    """tqdm bar over sim time fed by the sim's PROGRESS lines."""
+
+    def __init__(self, total_s: float, enabled: bool):
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=round(total_s, 1),
+                unit="sim s",
+                bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}<{remaining}{postfix}]",
+                leave=False,
+            )
+
+    def feed(self, line: str) -> None:
+        if self.bar is None or not line.startswith("PROGRESS "):
+            return
+        try:
+            d = json.loads(line[9:])
+        except ValueError:
+            return
+        self.bar.n = round(d["t"], 1)
+        self.bar.set_postfix_str(f"alt {d['z']:.1f} m, vz {d['vz']:+.1f} m/s", refresh=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """The run summary as a short human-readable block."""
+
+    def f(key: str, fmt: str, unit: str = "") -> str:
+        v = s.get(key)
+        return "n/a" if v is None else f"{v:{fmt}}{unit}"
+
+    lines = [
+        f"flight:     {s.get('end_reason', '?')}" + ("" if s.get("completed") else "  (NOT completed)"),
+        f"apogee:     {f('apogee_m', '.2f', ' m')} at {f('apogee_t_s', '.2f', ' s')}",
+    ]
+    if s.get("touchdown_speed_m_s") is not None:
+        pos = s.get("touchdown_position_m") or [float("nan")] * 2
+        lines.append(
+            f"touchdown:  {f('touchdown_speed_m_s', '.2f', ' m/s')} "
+            f"(vertical {f('touchdown_vertical_speed_m_s', '.2f')}, horizontal "
+            f"{f('touchdown_horizontal_speed_m_s', '.2f')} m/s), tilt {f('touchdown_tilt_deg', '.1f', ' deg')}, "
+            f"at x {pos[0]:.2f} m, y {pos[1]:.2f} m — {s.get('landing', '?')}"
+        )
+    lines += [
+        f"sim time:   {f('sim_time_s', '.2f', ' s')}   wall time: {f('wall_time_s', '.2f', ' s')}   "
+        f"real-time factor: {f('real_time_factor', '.1f', 'x')}",
+        f"bag:        {s.get('bag') or 'not recorded'}",
+        f"faults:     {len(s.get('faults', []))}"
+        + "".join(f"\n  - t={x['t_s']:.2f} s: {x['message']}" for x in s.get("faults", [])[:10]),
+    ]
+    if s.get("logs"):
+        for name, text in s["logs"].items():
+            lines.append(f"--- last lines of {name}:\n{text.rstrip()}")
+    return "\n".join(lines)

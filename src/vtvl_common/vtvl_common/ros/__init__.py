@@ -1,0 +1,1 @@
+"""ROS-facing helpers of vtvl_common: the one place that converts to and from ROS messages, and QoS."""

@@ -1,0 +1,199 @@
+"""The one place that converts between core data (numpy, float seconds, scalar-first quaternions) and
+ROS 2 messages. Field meanings are documented in ``docs/interfaces.md``.
+
+Time: cores use float seconds since sim start; messages carry integer nanoseconds. Lockstep stamps are
+built from the tick index (``k * tick_ns``) so that stamps compare exactly.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Vector3Stamped
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import FluidPressure, Imu, JointState
+
+from vtvl_common.quaternion import to_rotmat
+
+WORLD_FRAME = "world"
+BODY_FRAME = "base_link"
+
+#: joint names of /truth/actuators, in order
+ACTUATOR_JOINTS = ("gimbal_x", "gimbal_y", "wheel", "ascent_motor", "landing_motor")
+#: joint name of the landing-motor fire command on /guidance/motor
+LANDING_MOTOR_JOINT = "landing_motor"
+
+
+def ns_from_s(t_s: float) -> int:
+    """Float seconds to integer nanoseconds (rounded)."""
+    return round(t_s * 1e9)
+
+
+def stamp(t_ns: int) -> Time:
+    """``builtin_interfaces/Time`` from integer nanoseconds."""
+    sec, nsec = divmod(int(t_ns), 1_000_000_000)
+    return Time(sec=sec, nanosec=nsec)
+
+
+def stamp_ns(t: Time) -> int:
+    """Integer nanoseconds of a ``builtin_interfaces/Time``."""
+    return int(t.sec) * 1_000_000_000 + int(t.nanosec)
+
+
+def clock_msg(t_ns: int) -> Clock:
+    """/clock message."""
+    return Clock(clock=stamp(t_ns))
+
+
+def imu_msg(t_ns: int, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray, gyro_var: float, accel_var: float) -> Imu:
+    """/imu: gyro (rad/s) and specific force (m/s^2) in ``base_link``; no orientation (covariance[0] = -1)."""
+    m = Imu()
+    m.header.stamp = stamp(t_ns)
+    m.header.frame_id = BODY_FRAME
+    m.orientation_covariance[0] = -1.0
+    m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = (float(x) for x in gyro_rad_s)
+    m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z = (float(x) for x in accel_m_s2)
+    for i in (0, 4, 8):
+        m.angular_velocity_covariance[i] = gyro_var
+        m.linear_acceleration_covariance[i] = accel_var
+    return m
+
+
+def imu_arrays(m: Imu) -> tuple[int, np.ndarray, np.ndarray]:
+    """``(t_ns, gyro_rad_s, accel_m_s2)`` of an /imu message."""
+    g = m.angular_velocity
+    a = m.linear_acceleration
+    return stamp_ns(m.header.stamp), np.array([g.x, g.y, g.z]), np.array([a.x, a.y, a.z])
+
+
+def baro_msg(t_ns: int, pressure_pa: float, variance_pa2: float) -> FluidPressure:
+    """/baro: static pressure in Pa."""
+    m = FluidPressure()
+    m.header.stamp = stamp(t_ns)
+    m.header.frame_id = BODY_FRAME
+    m.fluid_pressure = float(pressure_pa)
+    m.variance = float(variance_pa2)
+    return m
+
+
+def odom_msg(
+    t_ns: int,
+    p_n: np.ndarray,
+    v_n: np.ndarray,
+    q_nb: np.ndarray,
+    omega_b: np.ndarray,
+    pose_cov: np.ndarray | None = None,
+    twist_cov: np.ndarray | None = None,
+) -> Odometry:
+    """nav_msgs/Odometry in the ROS convention (REP 105).
+
+    Pose: position of the CG in ``world`` (ENU, m) and attitude ``q_nb``. Twist in ``base_link``, as
+    nav_msgs requires: linear = body-frame velocity ``R_bn v_n`` (m/s), angular = ``omega_b`` (rad/s).
+    Covariances are 6x6 (x, y, z, rot x, rot y, rot z), row-major.
+    """
+    m = Odometry()
+    m.header.stamp = stamp(t_ns)
+    m.header.frame_id = WORLD_FRAME
+    m.child_frame_id = BODY_FRAME
+    pp = m.pose.pose
+    pp.position.x, pp.position.y, pp.position.z = (float(x) for x in p_n)
+    pp.orientation.w, pp.orientation.x, pp.orientation.y, pp.orientation.z = (float(x) for x in q_nb)
+    v_b = to_rotmat(np.asarray(q_nb, dtype=float)).T @ np.asarray(v_n, dtype=float)
+    tw = m.twist.twist
+    tw.linear.x, tw.linear.y, tw.linear.z = (float(x) for x in v_b)
+    tw.angular.x, tw.angular.y, tw.angular.z = (float(x) for x in omega_b)
+    if pose_cov is not None:
+        m.pose.covariance = [float(x) for x in np.asarray(pose_cov).reshape(36)]
+    if twist_cov is not None:
+        m.twist.covariance = [float(x) for x in np.asarray(twist_cov).reshape(36)]
+    return m
+
+
+def odom_arrays(m: Odometry) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(t_ns, p_n, v_n, q_nb, omega_b)`` of an Odometry message written by :func:`odom_msg`."""
+    pp = m.pose.pose
+    q = np.array([pp.orientation.w, pp.orientation.x, pp.orientation.y, pp.orientation.z])
+    p = np.array([pp.position.x, pp.position.y, pp.position.z])
+    tw = m.twist.twist
+    v_b = np.array([tw.linear.x, tw.linear.y, tw.linear.z])
+    w = np.array([tw.angular.x, tw.angular.y, tw.angular.z])
+    return stamp_ns(m.header.stamp), p, to_rotmat(q) @ v_b, q, w
+
+
+def actuators_msg(
+    t_ns: int, gimbal_rad: Sequence[float], wheel_speed_rad_s: float, wheel_torque_nm: float, thrust_n: Sequence[float]
+) -> JointState:
+    """/truth/actuators. Joints :data:`ACTUATOR_JOINTS`: position = gimbal deflection (rad) for gimbal_x/y;
+    velocity = wheel speed relative to the body (rad/s); effort = wheel torque on the body (N m) and
+    thrust of each motor (N)."""
+    nan = float("nan")
+    m = JointState()
+    m.header.stamp = stamp(t_ns)
+    m.header.frame_id = BODY_FRAME
+    m.name = list(ACTUATOR_JOINTS)
+    m.position = [float(gimbal_rad[0]), float(gimbal_rad[1]), nan, nan, nan]
+    m.velocity = [nan, nan, float(wheel_speed_rad_s), nan, nan]
+    m.effort = [nan, nan, float(wheel_torque_nm), float(thrust_n[0]), float(thrust_n[1])]
+    return m
+
+
+def event_msg(t_ns: int, name: str, message: str, values: Mapping[str, object], level: int = 0) -> DiagnosticArray:
+    """/vehicle/events: one DiagnosticStatus per event; header.stamp = the event's sim time (located
+    within the physics step, so it may fall between ticks). level: 0 OK, 1 WARN (faults), 2 ERROR."""
+    m = DiagnosticArray()
+    m.header.stamp = stamp(t_ns)
+    st = DiagnosticStatus()
+    st.level = bytes([level])
+    st.name = name
+    st.message = message
+    st.hardware_id = "vtvl_sim"
+    st.values = [KeyValue(key=str(k), value=_fmt(v)) for k, v in values.items()]
+    m.status = [st]
+    return m
+
+
+def _fmt(v: object) -> str:
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def event_fields(m: DiagnosticArray) -> list[tuple[int, str, str, dict[str, str]]]:
+    """``[(t_ns, name, message, values)]`` of a /vehicle/events message."""
+    t = stamp_ns(m.header.stamp)
+    return [(t, s.name, s.message, {kv.key: kv.value for kv in s.values}) for s in m.status]
+
+
+def cmd_msg(t_ns: int, moment_b_nm: np.ndarray) -> Vector3Stamped:
+    """/control/cmd: body moment command u = [u_x, u_y, u_z] (N m), paper §3.1."""
+    m = Vector3Stamped()
+    m.header.stamp = stamp(t_ns)
+    m.header.frame_id = BODY_FRAME
+    m.vector.x, m.vector.y, m.vector.z = (float(x) for x in moment_b_nm)
+    return m
+
+
+def cmd_array(m: Vector3Stamped) -> np.ndarray:
+    """Moment command (N m) of a /control/cmd message; NaN/Inf is passed through for the sim to refuse."""
+    return np.array([m.vector.x, m.vector.y, m.vector.z])
+
+
+def motor_msg(t_ns: int, fire: bool) -> JointState:
+    """/guidance/motor: joint ``landing_motor``, position 1.0 = fire (latched by the sim), 0.0 = hold."""
+    m = JointState()
+    m.header.stamp = stamp(t_ns)
+    m.name = [LANDING_MOTOR_JOINT]
+    m.position = [1.0 if fire else 0.0]
+    return m
+
+
+def motor_fire(m: JointState) -> bool:
+    """Whether a /guidance/motor message commands the landing motor to fire."""
+    for name, pos in zip(m.name, m.position):
+        if name == LANDING_MOTOR_JOINT:
+            return bool(pos >= 0.5)
+    return False

@@ -1,0 +1,257 @@
+"""The sim node: owns time, runs the plant in lockstep with the graph (DESIGN.md §5, §6).
+
+Per tick k it publishes /clock(t_k), the sensor samples stamped in (t_{k-1}, t_k], /truth/odom,
+/truth/actuators and any /vehicle/events, then spins until every lockstep input stamped t_k has arrived
+(or the wall-clock timeout passes: a fault, safe command), and only then steps the plant to t_{k+1}.
+All physics is in :class:`vtvl_sim.plant.Plant`; this file only moves data.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from vtvl_common.lockstep import Barrier
+from vtvl_common.params import ConfigError
+from vtvl_common.ros import conversions as cv
+from vtvl_common.ros.params import declare_schema, read_schema
+from vtvl_common.ros.qos import LOCKSTEP_QOS
+from vtvl_sim.config import SimRunConfig, VehicleConfig
+from vtvl_sim.plant import Plant
+from vtvl_sim.summary import FlightSummary
+
+CMD, MOTOR = "/control/cmd", "/guidance/motor"
+EXIT_CONFIG, EXIT_GRAPH, EXIT_ABORT = 2, 3, 4
+
+
+class SimNode(Node):
+    def __init__(self) -> None:
+        super().__init__("vtvl_sim")
+        declare_schema(self, VehicleConfig)
+        declare_schema(self, SimRunConfig, prefix="run.")
+        self.cfg: VehicleConfig = read_schema(self, VehicleConfig)
+        self.run_cfg: SimRunConfig = read_schema(self, SimRunConfig, prefix="run.")
+        q = LOCKSTEP_QOS
+        self.pub = {
+            "clock": self.create_publisher(Clock, "/clock", q),
+            "imu": self.create_publisher(cv.Imu, "/imu", q),
+            "baro": self.create_publisher(cv.FluidPressure, "/baro", q),
+            "odom": self.create_publisher(cv.Odometry, "/truth/odom", q),
+            "act": self.create_publisher(JointState, "/truth/actuators", q),
+            "events": self.create_publisher(cv.DiagnosticArray, "/vehicle/events", q),
+        }
+        self.counts = dict.fromkeys(self.pub, 0)
+        inputs = [t.strip() for t in self.run_cfg.lockstep_inputs.split(",") if t.strip()]
+        unknown = [t for t in inputs if t not in (CMD, MOTOR)]
+        if unknown:
+            raise ConfigError("run.lockstep_inputs", "run.lockstep_inputs", f"unknown lockstep input(s) {unknown}")
+        self.barrier = Barrier(inputs)
+        self.subs = [
+            self.create_subscription(Vector3Stamped, CMD, lambda m: self._offer(CMD, m, cv.cmd_array(m)), q),
+            self.create_subscription(JointState, MOTOR, lambda m: self._offer(MOTOR, m, cv.motor_fire(m)), q),
+        ]
+        self.recorder_t_ns = -1
+        self.create_subscription(Clock, "/recorder/progress", self._on_progress, q)
+        self.executor_ = SingleThreadedExecutor()
+        self.executor_.add_node(self)
+        self.tick_ns = round(self.cfg.integration.tick_s * 1e9)
+        self.gyro_var = self.cfg.imu.gyro_noise_std_rad_s**2
+        self.accel_var = self.cfg.imu.accel_noise_std_m_s2**2
+        self.baro_var = self.cfg.baro.noise_std_pa**2
+
+    # -- callbacks: store only -------------------------------------------------------------------------
+    def _offer(self, topic: str, msg, value) -> None:
+        self.barrier.offer(topic, cv.stamp_ns(msg.header.stamp), value)
+
+    def _on_progress(self, msg: Clock) -> None:
+        self.recorder_t_ns = max(self.recorder_t_ns, cv.stamp_ns(msg.clock))
+
+    # -- helpers ---------------------------------------------------------------------------------------
+    def _spin_until(self, done, timeout_s: float) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while not done():
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return False
+            self.executor_.spin_once(timeout_sec=min(left, 0.05))
+        return True
+
+    def _publish(self, name: str, msg) -> None:
+        self.pub[name].publish(msg)
+        self.counts[name] += 1
+
+    def _publish_tick(self, out, t_ns: int) -> None:
+        self._publish("clock", cv.clock_msg(t_ns))
+        for t, gyro, accel in out.imu:
+            self._publish("imu", cv.imu_msg(cv.ns_from_s(t), gyro, accel, self.gyro_var, self.accel_var))
+        for t, p in out.baro:
+            self._publish("baro", cv.baro_msg(cv.ns_from_s(t), p, self.baro_var))
+        tr, act = out.truth, out.actuators
+        self._publish("odom", cv.odom_msg(t_ns, tr.p_n, tr.v_n, tr.q_nb, tr.omega_b))
+        self._publish(
+            "act", cv.actuators_msg(t_ns, act.gimbal_rad, act.wheel_speed_rad_s, act.wheel_torque_nm, act.thrust_n)
+        )
+        for ev in out.events:
+            self._event(cv.ns_from_s(ev.t_s), ev.name, ev.message, ev.values)
+
+    def _event(self, t_ns: int, name: str, message: str, values: dict, level: int = 0) -> None:
+        self._publish("events", cv.event_msg(t_ns, name, message, values, level))
+        self.summary.add_event(t_ns * 1e-9, name, message, values)
+        if level:
+            self.get_logger().warning(f"{name}: {message}")
+
+    def _wait_for_graph(self) -> bool:
+        want = {}
+        for item in filter(None, (s.strip() for s in self.run_cfg.wait_subscribers.split(","))):
+            topic, _, n = item.partition("=")
+            want[topic.strip()] = int(n or 1)
+        topic_pub = {p.topic_name: p for p in self.pub.values()}
+        subs = {s.topic_name: s for s in self.subs}
+
+        def connected() -> bool:
+            ok = all(topic_pub[t].get_subscription_count() >= n for t, n in want.items() if t in topic_pub)
+            return ok and all(subs[t].get_publisher_count() >= 1 for t in self.barrier.inputs)
+
+        if self._spin_until(connected, self.run_cfg.start_timeout_s):
+            return True
+        state = [
+            f"{t}: {topic_pub[t].get_subscription_count()}/{n} subscribers" for t, n in want.items() if t in topic_pub
+        ]
+        state += [f"{t}: {subs[t].get_publisher_count()} publishers" for t in self.barrier.inputs]
+        self.get_logger().error(f"graph did not connect within {self.run_cfg.start_timeout_s} s: {'; '.join(state)}")
+        return False
+
+    # -- main loop -------------------------------------------------------------------------------------
+    def run(self) -> int:
+        rc = self.run_cfg
+        config_dir = Path(rc.config_dir) if rc.config_dir else Path.cwd()
+        plant = Plant.from_config(self.cfg, config_dir, rc.seed)
+        self.summary = FlightSummary(self.cfg)
+        if unknown := [
+            t
+            for t in self.run_cfg.wait_subscribers.split(",")
+            if t and t.partition("=")[0] not in {p.topic_name for p in self.pub.values()}
+        ]:
+            self.get_logger().warning(f"wait_subscribers names topics the sim does not publish: {unknown}")
+        if not self._wait_for_graph():
+            return EXIT_GRAPH
+        wall0 = time.monotonic()
+        out = plant.initial_output()
+        k, next_progress, aborted = 0, 0.0, False
+        fire = False
+        while True:
+            t_ns = k * self.tick_ns
+            if rc.recorder_window_ticks > 0:
+                behind = t_ns - rc.recorder_window_ticks * self.tick_ns
+                if not self._spin_until(lambda b=behind: self.recorder_t_ns >= b, rc.recorder_timeout_s):
+                    self._event(
+                        t_ns,
+                        "fault",
+                        f"recorder stalled: no progress past t = {behind * 1e-9:.3f} s",
+                        {"kind": "recorder_stalled"},
+                        level=2,
+                    )
+                    aborted = True
+                    break
+            if rc.realtime:
+                delay = wall0 + t_ns * 1e-9 - time.monotonic()
+                if delay > 0:
+                    self._spin_until(lambda: False, delay)
+            self._publish_tick(out, t_ns)
+            self.summary.update(out)
+            if rc.progress_interval_s > 0 and out.truth.t_s >= next_progress:
+                next_progress += rc.progress_interval_s
+                print(
+                    "PROGRESS "
+                    + json.dumps({"t": out.truth.t_s, "z": float(out.truth.p_n[2]), "vz": float(out.truth.v_n[2])}),
+                    flush=True,
+                )
+            if out.done:
+                break
+            cmd, fire, ok = self._inputs(t_ns, fire)
+            if not ok:
+                aborted = True
+                break
+            out = plant.step(cmd, fire)
+            k += 1
+        if rc.recorder_window_ticks > 0:  # let the recorder take the last tick before we go
+            last = k * self.tick_ns
+            self._spin_until(lambda: self.recorder_t_ns >= last, rc.recorder_timeout_s)
+            self._spin_until(lambda: False, 0.2)
+        wall = time.monotonic() - wall0
+        result = self.summary.finish(wall_time_s=wall, aborted=aborted, published=dict(self.counts))
+        if rc.summary_path:
+            Path(rc.summary_path).write_text(json.dumps(result, indent=2))
+        self.get_logger().info(self.summary.one_line(result))
+        return EXIT_ABORT if aborted else 0
+
+    def _inputs(self, t_ns: int, fire: bool) -> tuple[np.ndarray, bool, bool]:
+        """Wait for tick ``t_ns``'s inputs; returns (moment command, fire latch, keep going)."""
+        rc = self.run_cfg
+        b = self.barrier
+        if rc.realtime:
+            self._spin_until(lambda: b.ready(t_ns), self.cfg.integration.tick_s)
+        elif not self._spin_until(lambda: b.ready(t_ns), rc.lockstep_timeout_s):
+            newly = b.mark_lost(b.missing(t_ns))
+            for topic in newly:
+                self._event(
+                    t_ns,
+                    "fault",
+                    f"lockstep timeout: no {topic} stamped {t_ns * 1e-9:.3f} s within "
+                    f"{rc.lockstep_timeout_s} s; safe command applied",
+                    {"kind": "lockstep_timeout", "topic": topic},
+                    level=1,
+                )
+            if rc.on_timeout == "abort":
+                return np.zeros(3), fire, False
+        values, recovered = b.take(t_ns)
+        for topic in recovered:
+            self._event(t_ns, "fault_cleared", f"{topic} is back", {"kind": "lockstep_recovered", "topic": topic})
+        cmd = values.get(CMD)
+        if cmd is None:
+            cmd = np.zeros(3)  # safe command: zero gimbal, zero wheel torque
+        elif not np.all(np.isfinite(cmd)):
+            self._event(
+                t_ns,
+                "fault",
+                f"non-finite /control/cmd {cmd.tolist()}; safe command applied",
+                {"kind": "bad_command"},
+                level=1,
+            )
+            cmd = np.zeros(3)
+        if values.get(MOTOR):
+            fire = True
+        return cmd, fire, True
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    rc = 1
+    node = None
+    try:
+        node = SimNode()
+        rc = node.run()
+    except ConfigError as exc:
+        print(f"vtvl_sim: configuration error: {exc}", file=sys.stderr)
+        rc = EXIT_CONFIG
+    except KeyboardInterrupt:
+        rc = 130
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(rc)
+
+
+if __name__ == "__main__":
+    main()

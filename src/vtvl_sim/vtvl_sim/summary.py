@@ -1,0 +1,107 @@
+"""Flight summary accumulated from the plant's tick outputs (ROS-free; used by the sim node and the
+in-process runner alike)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from vtvl_common.quaternion import tilt_angle
+from vtvl_sim.config import VehicleConfig
+
+__all__ = ["FlightSummary"]
+
+
+class FlightSummary:
+    """Apogee, touchdown state, events and faults of one flight."""
+
+    def __init__(self, cfg: VehicleConfig):
+        self.cfg = cfg
+        self.apogee_m = 0.0
+        self.apogee_t_s = 0.0
+        self.max_speed_m_s = 0.0
+        self.max_tilt_rad = 0.0
+        self.sim_time_s = 0.0
+        self.events: list[dict[str, Any]] = []
+        self.faults: list[dict[str, Any]] = []
+        self.touchdown: dict[str, Any] | None = None
+        self.end_reason = "running"
+
+    def update(self, out: Any) -> None:
+        """Take one tick output (``out.truth``, ``out.events``)."""
+        tr = out.truth
+        self.sim_time_s = float(tr.t_s)
+        z = float(tr.p_n[2])
+        if z > self.apogee_m:
+            self.apogee_m, self.apogee_t_s = z, float(tr.t_s)
+        self.max_speed_m_s = max(self.max_speed_m_s, float(np.linalg.norm(tr.v_n)))
+        self.max_tilt_rad = max(self.max_tilt_rad, float(tilt_angle(np.asarray(tr.q_nb, dtype=float))))
+        for ev in out.events:
+            self.add_event(ev.t_s, ev.name, ev.message, ev.values)
+
+    def add_event(self, t_s: float, name: str, message: str, values: dict[str, Any]) -> None:
+        """Record an event (plant or lockstep)."""
+        rec = {"t_s": float(t_s), "name": name, "message": message, "values": _plain(values)}
+        self.events.append(rec)
+        if name == "fault":
+            self.faults.append(rec)
+        elif name == "touchdown":
+            self.touchdown = rec["values"]
+            self.end_reason = "touchdown"
+        elif name == "timeout":
+            self.end_reason = "timeout"
+        elif name == "apogee" and "altitude_m" in values:
+            # the plant locates apogee within the step; prefer it to the tick sample
+            self.apogee_m = max(self.apogee_m, float(values["altitude_m"]))
+            self.apogee_t_s = float(t_s)
+
+    def finish(self, wall_time_s: float, aborted: bool = False, **extra: Any) -> dict[str, Any]:
+        """The summary as a JSON-ready dict."""
+        if aborted:
+            self.end_reason = "aborted"
+        td = self.touchdown or {}
+        res = {
+            "end_reason": self.end_reason,
+            "completed": self.end_reason in ("touchdown", "timeout"),
+            "apogee_m": self.apogee_m,
+            "apogee_t_s": self.apogee_t_s,
+            "max_speed_m_s": self.max_speed_m_s,
+            "max_tilt_deg": math.degrees(self.max_tilt_rad),
+            "touchdown_speed_m_s": td.get("speed_m_s"),
+            "touchdown_vertical_speed_m_s": td.get("vertical_speed_m_s"),
+            "touchdown_horizontal_speed_m_s": td.get("horizontal_speed_m_s"),
+            "touchdown_tilt_deg": math.degrees(td["tilt_rad"]) if "tilt_rad" in td else None,
+            "touchdown_position_m": [td.get("x_m"), td.get("y_m")] if "x_m" in td else None,
+            "landing": td.get("verdict"),
+            "sim_time_s": self.sim_time_s,
+            "wall_time_s": wall_time_s,
+            "real_time_factor": self.sim_time_s / wall_time_s if wall_time_s > 0 else None,
+            "faults": self.faults,
+            "events": self.events,
+        }
+        res.update(extra)
+        return res
+
+    @staticmethod
+    def one_line(res: dict[str, Any]) -> str:
+        """Human summary line."""
+        td = res.get("touchdown_speed_m_s")
+        tds = f"touchdown {td:.2f} m/s, tilt {res['touchdown_tilt_deg']:.1f} deg" if td is not None else "no touchdown"
+        return (
+            f"{res['end_reason']}: apogee {res['apogee_m']:.1f} m at {res['apogee_t_s']:.2f} s, {tds}; "
+            f"{res['sim_time_s']:.2f} s sim in {res['wall_time_s']:.2f} s wall "
+            f"({res['real_time_factor'] or 0:.1f}x real time), {len(res['faults'])} fault(s)"
+        )
+
+
+def _plain(values: dict[str, Any]) -> dict[str, Any]:
+    out = {}
+    for k, v in values.items():
+        if isinstance(v, (np.floating, np.integer)):
+            v = v.item()
+        elif isinstance(v, np.ndarray):
+            v = v.tolist()
+        out[k] = v
+    return out
