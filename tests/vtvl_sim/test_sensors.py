@@ -40,7 +40,8 @@ def assert_std(samples: np.ndarray, std: float) -> None:
     assert np.all((var >= lo) & (var <= hi)), f"variance {var} outside [{lo}, {hi}]"
 
 
-def run_imu(imu: ImuModel, n: int, q=UPRIGHT, omega=np.zeros(3), f=AT_REST_F):
+def run_imu(imu: ImuModel, n: int, q=UPRIGHT, omega=None, f=AT_REST_F):
+    omega = np.zeros(3) if omega is None else omega
     gyro = np.empty((n, 3))
     accel = np.empty((n, 3))
     for i in range(n):
@@ -90,7 +91,7 @@ def test_gyro_at_rest_reads_earth_rate():
     lat = math.radians(52.0)
     std = 1e-6
     cfg = ImuConfig(gyro_noise_std_rad_s=std, gyro_bias_rad_s=(0.0, 0.0, 0.0))
-    gyro, accel = run_imu(ImuModel(cfg, lat, np.random.default_rng(3)), 5000)
+    gyro, _ = run_imu(ImuModel(cfg, lat, np.random.default_rng(3)), 5000)
     expected = EARTH_RATE_RAD_S * np.array([0.0, math.cos(lat), math.sin(lat)])  # upright: body = ENU
     assert_mean(gyro, expected, std)
     assert np.all(np.abs(gyro.mean(axis=0)[1:] - expected[1:]) < 0.01 * EARTH_RATE_RAD_S)
@@ -106,7 +107,10 @@ def test_rotated_attitude_rotates_earth_rate():
     lat = math.radians(40.0)
     s, c = math.sin(lat), math.cos(lat)
     cfg = ImuConfig(
-        gyro_noise_std_rad_s=0.0, gyro_bias_rad_s=(0.0, 0.0, 0.0), accel_noise_std_m_s2=0.0, accel_bias_m_s2=(0.0, 0.0, 0.0)
+        gyro_noise_std_rad_s=0.0,
+        gyro_bias_rad_s=(0.0, 0.0, 0.0),
+        accel_noise_std_m_s2=0.0,
+        accel_bias_m_s2=(0.0, 0.0, 0.0),
     )
     imu = ImuModel(cfg, lat, np.random.default_rng(0))
     # +90 deg about body x: body y points up (n z), body z points south (-n y)
@@ -134,7 +138,9 @@ def test_arbitrary_attitude_preserves_earth_rate_geometry():
         w, x, y, z = q
         nose_n = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])  # body z in n
         assert np.linalg.norm(gyro) == pytest.approx(EARTH_RATE_RAD_S, rel=1e-12)
-        assert gyro[2] == pytest.approx(EARTH_RATE_RAD_S * float(nose_n @ [0.0, math.cos(lat), math.sin(lat)]), abs=1e-17)
+        assert gyro[2] == pytest.approx(
+            EARTH_RATE_RAD_S * float(nose_n @ [0.0, math.cos(lat), math.sin(lat)]), abs=1e-17
+        )
 
 
 def test_range_clipping():
@@ -184,6 +190,7 @@ def test_same_seed_same_samples_and_fixed_draw_order():
     d = ImuModel(replace(cfg, gyro_noise_std_rad_s=0.0), 0.7, np.random.default_rng(123))
     gd, ad = run_imu(d, 200)
     np.testing.assert_array_equal(ad, aa)
+    np.testing.assert_allclose(gd, np.tile(d.gyro_bias_b + earth_rate_n(0.7), (200, 1)), rtol=0, atol=1e-18)
     np.testing.assert_array_equal(d.gyro_bias_b, a.gyro_bias_b)
 
 

@@ -35,9 +35,9 @@ class AirframeConfig:
     dry_mass_kg: float = spec(
         0.55, "kg", 0.01, 100.0, "mass of the airframe, avionics, gimbal, wheel and legs, without motors", lo_open=True
     )
-    dry_cg_from_tail_m: float = spec(0.28, "m", 0.0, 10.0, "centre of mass of the dry airframe, from the tail")
+    dry_cg_from_tail_m: float = spec(0.255, "m", 0.0, 10.0, "centre of mass of the dry airframe, from the tail")
     dry_inertia_transverse_kg_m2: float = spec(
-        0.020,
+        0.0210,
         "kg*m^2",
         0.0,
         100.0,
@@ -45,7 +45,7 @@ class AirframeConfig:
         lo_open=True,
     )
     dry_inertia_axial_kg_m2: float = spec(
-        4.5e-4, "kg*m^2", 0.0, 10.0, "dry moment of inertia about the centre line (z)", lo_open=True
+        4.87e-4, "kg*m^2", 0.0, 10.0, "dry moment of inertia about the centre line (z)", lo_open=True
     )
 
 
@@ -56,7 +56,7 @@ class AscentMotorConfig:
     eng_file: str = spec(
         "motors/Estes_F15.eng", "", doc="RASP .eng thrust curve (relative to the config file's folder)"
     )
-    aft_end_from_tail_m: float = spec(0.0, "m", -0.5, 10.0, "position of the motor's nozzle end, from the tail")
+    aft_end_from_tail_m: float = spec(0.005, "m", -0.5, 10.0, "position of the motor's nozzle end, from the tail")
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ class LandingMotorConfig:
     eng_file: str = spec(
         "motors/Estes_F15.eng", "", doc="RASP .eng thrust curve (relative to the config file's folder)"
     )
-    aft_end_from_tail_m: float = spec(0.0, "m", -0.5, 10.0, "position of the motor's nozzle end, from the tail")
+    aft_end_from_tail_m: float = spec(0.005, "m", -0.5, 10.0, "position of the motor's nozzle end, from the tail")
     ignition_delay_s: float = spec(0.1, "s", 0.0, 5.0, "delay from the fire command to first thrust")
     enabled: bool = spec(True, "", doc="whether the vehicle carries a landing motor")
 
@@ -81,7 +81,7 @@ class GimbalConfig:
     delay_s: float = spec(0.07, "s", 0.0, 1.0, "command delay of eq. 21")
     sample_s: float = spec(0.02, "s", 0.001, 1.0, "sampling grid of eq. 21 (round(t - delay, sample))")
     pivot_from_tail_m: float = spec(
-        0.0, "m", -0.5, 10.0, "gimbal pivot = point of thrust application (COT), from the tail"
+        0.045, "m", -0.5, 10.0, "gimbal pivot = point of thrust application (COT), from the tail"
     )
 
 
@@ -89,8 +89,8 @@ class GimbalConfig:
 class WheelConfig:
     """Roll reaction wheel (eq. 24, u_z)."""
 
-    inertia_kg_m2: float = spec(2.0e-4, "kg*m^2", 0.0, 1.0, "wheel rotor inertia about the centre line", lo_open=True)
-    max_torque_nm: float = spec(0.05, "N*m", 0.0, 10.0, "maximum torque the wheel motor can apply")
+    inertia_kg_m2: float = spec(2.2e-5, "kg*m^2", 0.0, 1.0, "wheel rotor inertia about the centre line", lo_open=True)
+    max_torque_nm: float = spec(0.02, "N*m", 0.0, 10.0, "maximum torque the wheel motor can apply")
     max_speed_rad_s: float = spec(1000.0, "rad/s", 0.0, 1e5, "maximum wheel speed relative to the body", lo_open=True)
     delay_s: float = spec(0.01, "s", 0.0, 1.0, "command delay of u_z")
 

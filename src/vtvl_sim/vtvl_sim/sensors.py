@@ -154,8 +154,12 @@ class ImuModel:
         self._rng = rng
         self.earth_rate_n = earth_rate_n(latitude_rad)
         turn_on = rng.standard_normal(6)
-        self.gyro_bias_b = np.asarray(cfg.gyro_bias_rad_s, dtype=np.float64) + cfg.gyro_bias_turn_on_std_rad_s * turn_on[:3]
-        self.accel_bias_b = np.asarray(cfg.accel_bias_m_s2, dtype=np.float64) + cfg.accel_bias_turn_on_std_m_s2 * turn_on[3:]
+        self.gyro_bias_b = (
+            np.asarray(cfg.gyro_bias_rad_s, dtype=np.float64) + cfg.gyro_bias_turn_on_std_rad_s * turn_on[:3]
+        )
+        self.accel_bias_b = (
+            np.asarray(cfg.accel_bias_m_s2, dtype=np.float64) + cfg.accel_bias_turn_on_std_m_s2 * turn_on[3:]
+        )
         self._cfg4 = np.array(
             [cfg.gyro_noise_std_rad_s, cfg.accel_noise_std_m_s2, cfg.gyro_range_rad_s, cfg.accel_range_m_s2]
         )

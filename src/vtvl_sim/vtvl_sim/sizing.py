@@ -52,6 +52,9 @@ __all__ = [
     "thin_ogive_shell",
     "point",
     "combine",
+    "reference_dry_parts",
+    "motor_part",
+    "report",
 ]
 
 G0 = 9.80665
@@ -493,4 +496,75 @@ def combine(parts: list[Part], name: str = "total") -> Part:
     zc = sum(p.mass_kg * p.cg_from_tail_m for p in parts) / m
     it = sum(p.inertia_transverse_kg_m2 + p.mass_kg * (p.cg_from_tail_m - zc) ** 2 for p in parts)
     ia = sum(p.inertia_axial_kg_m2 for p in parts)
-    return Part(name, m, zc, it, ia)
+    return Part(name, float(m), float(zc), float(it), float(ia))
+
+
+def reference_dry_parts() -> list[Part]:
+    """Parts of the reference vehicle's dry airframe (``docs/vehicle.md``, table "dry mass breakdown").
+
+    76 mm x 0.60 m body tube, 0.18 m tangent-ogive nose (paper A.1 geometry), legs, twin-motor TVC gimbal,
+    roll reaction wheel, avionics. ``combine(reference_dry_parts())`` gives the ``airframe.dry_*`` values.
+    """
+    return [
+        thin_tube("body tube (kraft-phenolic, 76 mm x 0.60 m, ~1 mm wall)", 0.110, 0.0, 0.60, 0.0375),
+        thin_ogive_shell("nose cone (tangent ogive, plastic shell)", 0.045, 0.60, 0.18, 0.038),
+        ring("landing legs + tail ring", 0.060, 0.02, 0.035, 0.045, 0.04),
+        solid_cylinder("TVC gimbal: 2 servos, gimbal rings, twin motor mount", 0.075, 0.0, 0.13, 0.030),
+        solid_cylinder("thrust bulkhead + centring rings", 0.035, 0.13, 0.02, 0.037),
+        solid_cylinder("reaction-wheel motor, ESC, mount", 0.045, 0.20, 0.04, 0.020),
+        ring("reaction-wheel rotor (brass rim)", 0.040, 0.22, 0.018, 0.028, 0.010),
+        solid_cylinder("avionics bay: FC/IMU/baro/radio, 2S LiPo, sled", 0.090, 0.30, 0.12, 0.030),
+        thin_tube("wiring, fasteners, adhesive, paint", 0.050, 0.0, 0.60, 0.035),
+    ]
+
+
+def motor_part(name: str, motor: EngMotor, aft_end_from_tail_m: float, propellant_kg: float) -> Part:
+    """A motor as a uniform solid cylinder (casing + remaining propellant), for the mass-property tables."""
+    m = motor.casing_mass_kg + propellant_kg
+    return solid_cylinder(name, m, aft_end_from_tail_m, motor.length_m, 0.5 * motor.diameter_m)
+
+
+# Drag assumptions of the sizing (docs/vehicle.md): CdA = Cd * pi d^2 / 4 with d = body diameter.
+CD_ASCENT = 0.5
+"""Nose-first drag coefficient assumed for the sizing (finless, subsonic, skin friction + base + legs)."""
+CD_DESCENT = 0.9
+"""Tail-first drag coefficient assumed for the sizing (blunt base and legs leading)."""
+
+
+def report(vehicle_yaml: str) -> str:
+    """Text report of the 1-D sizing of a vehicle file (``python -m vtvl_sim.sizing config/vehicle.yaml``)."""
+    from pathlib import Path
+
+    from vtvl_common.params import load_config
+
+    from vtvl_sim.config import VehicleConfig
+    from vtvl_sim.motor import load_eng
+
+    cfg = load_config(VehicleConfig, [vehicle_yaml], "vtvl_sim")
+    base = Path(vehicle_yaml).parent
+    asc_m = load_eng(base / cfg.ascent_motor.eng_file)
+    lan_m = load_eng(base / cfg.landing_motor.eng_file)
+    area = math.pi * cfg.airframe.body_diameter_m**2 / 4
+    md = cfg.airframe.dry_mass_kg
+    lines = [f"dry mass {md:.3f} kg; ascent {asc_m.name}, landing {lan_m.name}; A_ref {area:.4e} m^2"]
+    for label, cu, cd in [("vacuum", 0.0, 0.0), (f"drag Cd {CD_ASCENT}/{CD_DESCENT}", CD_ASCENT, CD_DESCENT)]:
+        f = feasibility(md, asc_m, lan_m, cfg.landing_motor.ignition_delay_s, cu * area, cd * area)
+        a = f.ascent
+        lines += [
+            f"[{label}] liftoff mass {a.liftoff_mass_kg:.3f} kg at t={a.liftoff_time_s:.3f} s; burnout"
+            f" h={a.burnout_height_m:.1f} m v={a.burnout_velocity_m_s:.1f} m/s; apogee {a.apogee_m:.1f} m"
+            f" at {a.apogee_time_s:.2f} s",
+            f"  vertical burn: ignition {f.vertical.ignition_height_m:.1f} m at {f.vertical.ignition_speed_m_s:.1f}"
+            f" m/s, dv {f.vertical.delta_v_m_s:.2f} m/s; required apogee {f.required_apogee_m:.1f} m;"
+            f" margin {f.apogee_margin_m:.1f} m; feasible {f.feasible}",
+            f"  from the actual apogee: k={f.up_fraction:.4f} tilt={math.degrees(f.tilt_rad):.1f} deg surplus"
+            f" {f.delta_v_surplus_m_s:.2f} m/s; ignition {f.ignition_height_m:.1f} m at {f.ignition_speed_m_s:.1f}"
+            f" m/s; fire command {f.command_height_m:.1f} m at {f.command_speed_m_s:.1f} m/s",
+        ]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    import sys
+
+    print(report(sys.argv[1]))

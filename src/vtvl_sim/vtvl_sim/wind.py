@@ -63,8 +63,9 @@ DRYDEN_MAX_ALTITUDE_M = 1000.0 * FT_M
 """Upper end of the low-altitude Dryden model (1000 ft); higher altitudes use this value."""
 
 
-def steady_wind_n(speed_m_s: float, from_direction_rad: float, reference_height_m: float, shear_exponent: float,
-                  altitude_m: float) -> np.ndarray:
+def steady_wind_n(
+    speed_m_s: float, from_direction_rad: float, reference_height_m: float, shear_exponent: float, altitude_m: float
+) -> np.ndarray:
     """Steady wind with power-law shear, n frame (ENU).
 
     Parameters
@@ -87,7 +88,9 @@ def steady_wind_n(speed_m_s: float, from_direction_rad: float, reference_height_
     """
     if altitude_m <= 0.0 and shear_exponent > 0.0:
         return np.zeros(3)
-    speed = speed_m_s * (max(altitude_m, 0.0) / reference_height_m) ** shear_exponent if shear_exponent > 0.0 else speed_m_s
+    speed = (
+        speed_m_s * (max(altitude_m, 0.0) / reference_height_m) ** shear_exponent if shear_exponent > 0.0 else speed_m_s
+    )
     return -speed * np.array([math.sin(from_direction_rad), math.cos(from_direction_rad), 0.0])
 
 
@@ -244,7 +247,9 @@ class WindModel:
             Velocity of the air, m/s, n frame (ENU).
         """
         cfg = self.cfg
-        wind = steady_wind_n(cfg.speed_m_s, cfg.from_direction_rad, cfg.reference_height_m, cfg.shear_exponent, altitude_m)
+        wind = steady_wind_n(
+            cfg.speed_m_s, cfg.from_direction_rad, cfg.reference_height_m, cfg.shear_exponent, altitude_m
+        )
         if self.turbulence_on:
             l_u, l_w, sig_u, sig_w = dryden_scales(altitude_m, cfg.turbulence_intensity_m_s)
             if self._calls > 0:

@@ -1,0 +1,27 @@
+#!/usr/bin/env python3
+"""Turn a bag into PNG plots (overview + one per quantity).
+
+    scripts/plot.py BAG [--out DIR]      (default DIR = BAG/plots)
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from vtvl_bringup.plot import plot_bag
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("bag", help="bag directory (or its .mcap file); crash-truncated bags are fine")
+    ap.add_argument("--out", default=None, help="output directory (default BAG/plots)")
+    ap.add_argument("--dpi", type=int, default=110)
+    a = ap.parse_args(argv)
+    for name, path in plot_bag(a.bag, a.out, dpi=a.dpi).items():
+        print(f"{name:10s} {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,71 @@
+# Reference vehicle of the VTVL SIL: ROS 2 parameters of node vtvl_sim (schema: vtvl_sim/config.py).
+# Every key is listed; each comment gives [unit] valid range: meaning. docs/vehicle.md explains the numbers
+# (1-D sizing: dry mass 0.55 kg, two Estes F15, apogee ~111 m with drag, landing-burn dv surplus ~13 m/s).
+# Geometry positions are metres from the tail (aft end of the body tube, where the legs touch), toward the nose.
+vtvl_sim:
+  ros__parameters:
+    airframe:
+      body_diameter_m: 0.076                         # [m] [0.01, 1]: outer diameter of the body tube; aerodynamic reference diameter
+      body_length_m: 0.6                             # [m] [0.05, 10]: length of the cylindrical body tube (tail to nose shoulder)
+      nose_length_m: 0.18                            # [m] [0.01, 3]: length of the nose cone
+      nose_shape: "ogive"                            # [-] one of ogive|conical|ellipsoid: nose cone shape
+      surface_roughness_m: 2.0e-05                   # [m] [0, 0.001]: equivalent sand-grain roughness of the skin (skin friction)
+      dry_mass_kg: 0.55                              # [kg] (0.01, 100]: mass of the airframe, avionics, gimbal, wheel and legs, without motors
+      dry_cg_from_tail_m: 0.255                      # [m] [0, 10]: centre of mass of the dry airframe, from the tail
+      dry_inertia_transverse_kg_m2: 0.021            # [kg*m^2] (0, 100]: dry moment of inertia about a transverse (x or y) axis through the dry CG
+      dry_inertia_axial_kg_m2: 0.000487              # [kg*m^2] (0, 10]: dry moment of inertia about the centre line (z)
+    ascent_motor:
+      eng_file: "motors/Estes_F15.eng"               # [-]: RASP .eng thrust curve (relative to the config file's folder)
+      aft_end_from_tail_m: 0.005                     # [m] [-0.5, 10]: position of the motor's nozzle end, from the tail
+    landing_motor:
+      eng_file: "motors/Estes_F15.eng"               # [-]: RASP .eng thrust curve (relative to the config file's folder)
+      aft_end_from_tail_m: 0.005                     # [m] [-0.5, 10]: position of the motor's nozzle end, from the tail
+      ignition_delay_s: 0.1                          # [s] [0, 5]: delay from the fire command to first thrust
+      enabled: true                                  # [-]: whether the vehicle carries a landing motor
+    gimbal:
+      limit_rad: 0.08726646259971647                 # [rad] (0, 0.5]: maximum deflection of the thrust vector from the centre line (= 5 deg)
+      delay_s: 0.07                                  # [s] [0, 1]: command delay of eq. 21
+      sample_s: 0.02                                 # [s] [0.001, 1]: sampling grid of eq. 21 (round(t - delay, sample))
+      pivot_from_tail_m: 0.045                       # [m] [-0.5, 10]: gimbal pivot = point of thrust application (COT), from the tail
+    wheel:
+      inertia_kg_m2: 2.2e-05                         # [kg*m^2] (0, 1]: wheel rotor inertia about the centre line
+      max_torque_nm: 0.02                            # [N*m] [0, 10]: maximum torque the wheel motor can apply
+      max_speed_rad_s: 1000.0                        # [rad/s] (0, 100000]: maximum wheel speed relative to the body
+      delay_s: 0.01                                  # [s] [0, 1]: command delay of u_z
+    legs:
+      touchdown_speed_limit_m_s: 1.5                 # [m/s] [0, 100]: touchdown speed above which the landing is reported hard
+      touchdown_tilt_limit_rad: 0.17453292519943295  # [rad] [0, 3.14159]: tilt above which the landing is reported tipped over (= 10 deg)
+    imu:
+      rate_hz: 200.0                                 # [Hz] [1, 2000]: IMU sample rate (a divisor of the sim's 1/tick_s * k grid is not required)
+      gyro_noise_std_rad_s: 0.003                    # [rad/s] [0, 1]: white noise standard deviation per gyro sample
+      gyro_bias_rad_s: [0.002, -0.001, 0.0015]       # [rad/s] [-1, 1]: constant gyro bias (fixed part), body axes
+      gyro_bias_turn_on_std_rad_s: 0.0               # [rad/s] [0, 1]: per-run random turn-on gyro bias standard deviation (drawn from the seed)
+      gyro_range_rad_s: 34.9                         # [rad/s] [0.1, 1000]: gyro saturation (|omega| clipped per axis)
+      accel_noise_std_m_s2: 0.05                     # [m/s^2] [0, 10]: white noise standard deviation per accelerometer sample
+      accel_bias_m_s2: [0.03, -0.02, 0.04]           # [m/s^2] [-5, 5]: constant accelerometer bias (fixed part), body axes
+      accel_bias_turn_on_std_m_s2: 0.0               # [m/s^2] [0, 5]: per-run random turn-on accelerometer bias standard deviation
+      accel_range_m_s2: 156.9                        # [m/s^2] [1, 2000]: accelerometer range (each axis clipped to +-range)
+    baro:
+      rate_hz: 50.0                                  # [Hz] [1, 1000]: barometer sample rate
+      noise_std_pa: 2.0                              # [Pa] [0, 1000]: white noise standard deviation per sample
+    atmosphere:
+      pad_altitude_m: 0.0                            # [m] [-400, 5000]: geopotential altitude of the pad above sea level
+      sea_level_pressure_pa: 101325.0                # [Pa] [80000, 110000]: ISA sea-level pressure
+      sea_level_temperature_k: 288.15                # [K] [200, 330]: ISA sea-level temperature
+      latitude_rad: 0.9075712110370514               # [rad] [-1.5708, 1.5708]: latitude of the pad (earth-rate direction, eq. 84) (= 52 deg)
+    wind:
+      speed_m_s: 0.0                                 # [m/s] [0, 50]: steady wind speed at the reference height
+      from_direction_rad: 0.0                        # [rad] [-6.28319, 6.28319]: direction the wind blows FROM, clockwise from north (y)
+      reference_height_m: 10.0                       # [m] [0.1, 1000]: height at which speed_m_s applies (power-law profile)
+      shear_exponent: 0.14                           # [-] [0, 1]: power-law shear exponent (0: uniform)
+      turbulence: "dryden"                           # [-] one of none|dryden: turbulence model
+      turbulence_intensity_m_s: 0.0                  # [m/s] [0, 20]: RMS turbulence velocity (0: off); MIL-HDBK-1797 light ~ 0.1 x wind speed
+      gust_start_s: -1.0                             # [s] [-1, 10000]: start of the 1-cosine gust (negative: no gust)
+      gust_duration_s: 1.0                           # [s] (0.01, 100]: gust duration
+      gust_amplitude_m_s: [0.0, 0.0, 0.0]            # [m/s] [-50, 50]: peak gust velocity, navigation frame (ENU)
+    integration:
+      tick_s: 0.02                                   # [s] [0.001, 0.1]: lockstep tick Tc (DESIGN.md §6)
+      physics_dt_s: 0.002                            # [s] [1e-05, 0.002]: maximum RK4 step (>= 500 Hz)
+      max_time_s: 60.0                               # [s] [0.1, 3600]: flight ends at this sim time if it has not touched down
+      pad_hold_s: 0.0                                # [s] [0, 600]: time on the pad before the ascent motor ignites
+    aero_enabled: true                               # [-]: aerodynamic forces and moments on (off: vacuum, for analytic checks)
