@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Turn a bag into PNG plots (overview + one per quantity).
 
-    scripts/plot.py BAG [--out DIR]      (default DIR = BAG/plots)
+scripts/plot.py BAG [--out DIR]      (default DIR = BAG/plots)
 """
 
 from __future__ import annotations
@@ -18,7 +18,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default=None, help="output directory (default BAG/plots)")
     ap.add_argument("--dpi", type=int, default=110)
     a = ap.parse_args(argv)
-    for name, path in plot_bag(a.bag, a.out, dpi=a.dpi).items():
+    try:
+        paths = plot_bag(a.bag, a.out, dpi=a.dpi)
+    except (FileNotFoundError, ValueError) as err:
+        print(f"plot.py: {err}", file=sys.stderr)
+        return 2
+    for name, path in paths.items():
         print(f"{name:10s} {path}")
     return 0
 

@@ -13,7 +13,7 @@ EVENTS = [(0.1, "liftoff", "left the pad"), (1.5, "burnout", "ascent motor out")
 
 
 def ns(t_s: float) -> int:
-    return int(round(t_s * 1e9))
+    return round(t_s * 1e9)
 
 
 def traj(t):
@@ -135,7 +135,7 @@ def write_flight_bag(path, chunk_size_bytes=64 * 1024, close=True):
         w.write(topic, t_ns, data)
         counts[topic] += 1
 
-    n_ticks = int(round(T_END_S / TICK_S))
+    n_ticks = round(T_END_S / TICK_S)
     pending = list(EVENTS)
     for k in range(n_ticks + 1):
         t_ns = k * ns(TICK_S)

@@ -176,7 +176,8 @@ def test_killed_writer_keeps_flushed_chunks(tmp_path):
         w = B.BagWriter({str(bag)!r}, chunk_size_bytes=10**9, flush_period_s=1e9)
         w.add_topic("/clock", "rosgraph_msgs/msg/Clock")
         for k in range(130):
-            w.write("/clock", k, bytes(ts.serialize_cdr(Clock(clock=Time(sec=0, nanosec=k)), "rosgraph_msgs/msg/Clock")))
+            msg = Clock(clock=Time(sec=0, nanosec=k))
+            w.write("/clock", k, bytes(ts.serialize_cdr(msg, "rosgraph_msgs/msg/Clock")))
             if k in (49, 99):
                 w.flush()
         os._exit(0)  # like SIGKILL: no close, no summary, no metadata.yaml

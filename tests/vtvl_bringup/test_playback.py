@@ -101,7 +101,7 @@ def test_slow_publisher_is_late_not_early():
         clk.now += 0.05  # each publish takes 50 ms of wall time, messages are 20 ms apart
 
     msgs = [raw("/a", k * 20_000_000) for k in range(10)]
-    stats = run_playback(msgs, slow_publish, rate=1.0, monotonic=clk.monotonic, sleep=clk.sleep)
+    stats = run_playback(msgs, slow_publish, rate=1.0, synthesize_clock=False, monotonic=clk.monotonic, sleep=clk.sleep)
     for w, t in walls:
         assert w >= 100.0 + t * 1e-9 - 1e-12  # never before its due time
     assert clk.sleeps == []  # always behind, so never sleeps
@@ -132,6 +132,7 @@ def test_stop_request_ends_playback():
         [raw("/a", k * 10**9) for k in range(10)],
         out.append,
         rate=1.0,
+        synthesize_clock=False,
         monotonic=clk.monotonic,
         sleep=clk.sleep,
         should_stop=lambda: clk.now >= 103.5,

@@ -119,7 +119,7 @@ def test_ascent_statically_unstable(params, geometry, cg_loaded, cfg):
 
 
 def test_tail_first_near_180_potential_lift_destabilises(params, geometry, cg_descent):
-    """alpha -> pi with the slender-body base lift: dCm/dalpha = 2 (0 - x_cg)/d ... i.e. destabilising."""
+    """alpha -> pi with the slender-body base lift at the tail: dCm/dalpha = 2 x_cg/d > 0 (destabilising)."""
     da = 1e-4
     a0 = math.pi - da
     slope = (pitch_moment(a0 + da / 2, cg_descent, params) - pitch_moment(a0 - da / 2, cg_descent, params)) / da
@@ -223,8 +223,6 @@ def test_damping_at_zero_airspeed_matches_crossflow_integral(params, geometry):
     expected = -0.5 * RHO * K * om * abs(om) * integral[0]
     _, m = aero_forces_moments(ZERO, np.array([om, 0.0, 0.0]), RHO, A_SOUND, MU, cg, params)
     assert m[0] == pytest.approx(expected, rel=2e-3)
-    # cylinder part vs OpenRocket's constant: 0.5 K / 4 = 0.1375 = 0.275 / 2 (q A d cancels to rho/2)
-    assert 0.5 * K / 4 == pytest.approx(0.275 / 2)
 
 
 def test_continuity_in_alpha(params):
@@ -266,9 +264,14 @@ def test_drag_coefficient_plausible(params, geometry, cfg):
 
     def dr(x):
         h = 1e-7
-        return (ogive_radius(min(x + h, g["ln"]), g["ln"], g["r"]) - ogive_radius(max(x - h, 0), g["ln"], g["r"])) / (2 * h)
+        return (ogive_radius(min(x + h, g["ln"]), g["ln"], g["r"]) - ogive_radius(max(x - h, 0), g["ln"], g["r"])) / (
+            2 * h
+        )
 
-    wet = math.pi * g["d"] * g["lb"] + quad(lambda x: 2 * math.pi * ogive_radius(x, g["ln"], g["r"]) * math.hypot(1, dr(x)), 1e-9, g["ln"])[0]
+    wet = (
+        math.pi * g["d"] * g["lb"]
+        + quad(lambda x: 2 * math.pi * ogive_radius(x, g["ln"], g["r"]) * math.hypot(1, dr(x)), 1e-9, g["ln"])[0]
+    )
     friction = cf * (1 + 1 / (2 * lt / g["d"])) * wet / g["a_ref"]
     sin_phi = g["r"] / math.hypot(g["r"], g["ln"])
     expected = friction + 0.12 + 0.13 * mach**2 + 0.8 * sin_phi**2

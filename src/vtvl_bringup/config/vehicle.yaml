@@ -10,6 +10,7 @@ vtvl_sim:
       nose_length_m: 0.18                            # [m] [0.01, 3]: length of the nose cone
       nose_shape: "ogive"                            # [-] one of ogive|conical|ellipsoid: nose cone shape
       surface_roughness_m: 2.0e-05                   # [m] [0, 0.001]: equivalent sand-grain roughness of the skin (skin friction)
+      tail_first_base_lift_factor: 1.0               # [-] [0, 1]: fraction of slender-body lift the flat base develops when leading (tail-first); decides tail-first stability (docs/aero.md)
       dry_mass_kg: 0.55                              # [kg] (0.01, 100]: mass of the airframe, avionics, gimbal, wheel and legs, without motors
       dry_cg_from_tail_m: 0.255                      # [m] [0, 10]: centre of mass of the dry airframe, from the tail
       dry_inertia_transverse_kg_m2: 0.021            # [kg*m^2] (0, 100]: dry moment of inertia about a transverse (x or y) axis through the dry CG
@@ -59,7 +60,7 @@ vtvl_sim:
       reference_height_m: 10.0                       # [m] [0.1, 1000]: height at which speed_m_s applies (power-law profile)
       shear_exponent: 0.14                           # [-] [0, 1]: power-law shear exponent (0: uniform)
       turbulence: "dryden"                           # [-] one of none|dryden: turbulence model
-      turbulence_intensity_m_s: 0.0                  # [m/s] [0, 20]: RMS turbulence velocity (0: off); MIL-HDBK-1797 light ~ 0.1 x wind speed
+      turbulence_intensity_m_s: 0.0                  # [m/s] [0, 20]: vertical turbulence intensity sigma_w (0: off; MIL-F-8785C light: 0.1 x wind at 20 ft); horizontal intensities follow the low-altitude ratios
       gust_start_s: -1.0                             # [s] [-1, 10000]: start of the 1-cosine gust (negative: no gust)
       gust_duration_s: 1.0                           # [s] (0.01, 100]: gust duration
       gust_amplitude_m_s: [0.0, 0.0, 0.0]            # [m/s] [-50, 50]: peak gust velocity, navigation frame (ENU)

@@ -195,11 +195,9 @@ class BagWriter:
             raise ValueError(f"compression must be one of {sorted(comp)}, got {compression!r}")
         self.path.mkdir(parents=True)
         self.mcap_path = self.path / (mcap_name or f"{self.path.name}_0.mcap")
-        self._file = open(self.mcap_path, "xb")  # noqa: SIM115  (closed in close())
+        self._file = open(self.mcap_path, "xb")
         # chunk_size is managed here (not by mcap) so that every closed chunk is also flushed to the OS.
-        self._mcap = _McapWriter(
-            self._file, chunk_size=2**62, compression=comp[compression], index_types=IndexType.ALL
-        )
+        self._mcap = _McapWriter(self._file, chunk_size=2**62, compression=comp[compression], index_types=IndexType.ALL)
         self._mcap.start(profile="ros2", library="vtvl_bringup.bag")
         self._chunk_size = int(chunk_size_bytes)
         self._flush_period_s = float(flush_period_s)
@@ -440,7 +438,7 @@ def _scan(bag, topics: Iterable[str] | None, info: BagInfo) -> Iterator[RawMessa
             qos_text = rec.metadata.get("offered_qos_profiles", "")
             try:
                 info.qos[rec.topic] = parse_qos(qos_text) if qos_text else []
-            except Exception:  # noqa: BLE001  (QoS is advisory)
+            except Exception:
                 info.qos[rec.topic] = []
         elif op == _OP_MESSAGE:
             topic, msgtype = channels[rec.channel_id]
@@ -462,7 +460,7 @@ def _scan(bag, topics: Iterable[str] | None, info: BagInfo) -> Iterator[RawMessa
             elif op == _OP_CHUNK:
                 try:
                     inner = breakup_chunk(Chunk.read(stream), validate_crc=True)
-                except Exception:  # noqa: BLE001  (a damaged chunk ends the readable part)
+                except Exception:
                     info.complete = False
                     return
                 for rec in inner:
@@ -586,11 +584,18 @@ def odometry_arrays(bag: str | os.PathLike, topic: str = "/truth/odom") -> dict[
         "p_n": np.array([[m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z] for m in msgs]),
         "q_nb": np.array(
             [
-                [m.pose.pose.orientation.w, m.pose.pose.orientation.x, m.pose.pose.orientation.y, m.pose.pose.orientation.z]
+                [
+                    m.pose.pose.orientation.w,
+                    m.pose.pose.orientation.x,
+                    m.pose.pose.orientation.y,
+                    m.pose.pose.orientation.z,
+                ]
                 for m in msgs
             ]
         ),
-        "omega_b": np.array([[m.twist.twist.angular.x, m.twist.twist.angular.y, m.twist.twist.angular.z] for m in msgs]),
+        "omega_b": np.array(
+            [[m.twist.twist.angular.x, m.twist.twist.angular.y, m.twist.twist.angular.z] for m in msgs]
+        ),
         "pose_cov": np.array([np.asarray(m.pose.covariance).reshape(6, 6) for m in msgs]),
         "twist_cov": np.array([np.asarray(m.twist.covariance).reshape(6, 6) for m in msgs]),
     }

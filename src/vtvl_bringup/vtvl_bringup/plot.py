@@ -21,10 +21,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from vtvl_bringup import bag as bagmod  # noqa: E402
+from vtvl_bringup import bag as bagmod
 
 __all__ = ["Flight", "attitude_angles", "figures", "load_flight", "plot_bag"]
 
@@ -49,13 +49,16 @@ class Flight:
 def load_flight(bag: str | os.PathLike) -> Flight:
     """Decode the topics the plots use (tolerates crash-truncated bags and absent topics)."""
     topics = bagmod.read_info(bag).topics
+
     def odom(topic):
         return bagmod.odometry_arrays(bag, topic) if topic in topics else {}
 
     return Flight(
         truth=odom("/truth/odom"),
         nav=odom("/nav/odom"),
-        actuators=bagmod.joint_state_arrays(bag) if "/truth/actuators" in topics else {"t_s": np.zeros(0), "joints": {}},
+        actuators=bagmod.joint_state_arrays(bag)
+        if "/truth/actuators" in topics
+        else {"t_s": np.zeros(0), "joints": {}},
         imu=bagmod.imu_arrays(bag) if "/imu" in topics else {},
         baro=bagmod.fluid_pressure_arrays(bag) if "/baro" in topics else {},
         events=bagmod.events(bag) if "/vehicle/events" in topics else [],

@@ -54,8 +54,9 @@ class RecorderNode(Node):
         if types and len(types) != len(topics):
             raise ValueError(f"'types' must be empty or as long as 'topics' ({len(types)} != {len(topics)})")
         self._all = not topics
-        self._wanted: dict[str, str | None] = {t: (normalize_msgtype(ty) if types else None) for t, ty in
-                                               zip(topics, types or [None] * len(topics))}
+        self._wanted: dict[str, str | None] = {
+            t: (normalize_msgtype(ty) if types else None) for t, ty in zip(topics, types or [None] * len(topics))
+        }
         self._ignored = _IGNORED_IN_ALL_MODE | {progress_topic}
         self._writer = BagWriter(bag_path, chunk_size_bytes=chunk, flush_period_s=flush_s)
         self._subs = {}
@@ -71,7 +72,9 @@ class RecorderNode(Node):
         wall = Clock(clock_type=ClockType.STEADY_TIME)  # never sim time: /clock may stall
         self.create_timer(0.1, self._discover, clock=wall)
         self.create_timer(max(0.05, flush_s / 2), self._writer.maybe_flush, clock=wall)
-        self.get_logger().info(f"recording to {self._writer.path} ({'all topics' if self._all else list(self._wanted)})")
+        self.get_logger().info(
+            f"recording to {self._writer.path} ({'all topics' if self._all else list(self._wanted)})"
+        )
         self._discover()
 
     @property
@@ -157,7 +160,9 @@ class RecorderNode(Node):
             return self._writer.counts
         self._closed = True
         counts = self._writer.close()
-        self.get_logger().info(f"bag closed: {self._writer.path}; {sum(counts.values())} messages {counts_json(counts)}")
+        self.get_logger().info(
+            f"bag closed: {self._writer.path}; {sum(counts.values())} messages {counts_json(counts)}"
+        )
         return counts
 
 

@@ -180,17 +180,19 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     summary: dict[str, Any] = {}
     if summary_path.exists():
         summary = json.loads(summary_path.read_text())
+    summary["sim_loop_wall_time_s"] = summary.get("wall_time_s")
     summary.update(
         {
+            "wall_time_s": wall,
             "run_dir": str(run_dir),
             "bag": str(bag) if opts.record else None,
-            "wall_time_s": wall,
             "process_exit_codes": codes,
+            "process_pids": {p.name: p.pid for p in graph.procs},
             "domain_id": graph.env["ROS_DOMAIN_ID"],
         }
     )
-    if summary.get("sim_time_s"):
-        summary["real_time_factor"] = summary["sim_time_s"] / wall
+    if summary.get("sim_time_s"):  # the sim's own figure covers its loop; this one includes process start-up
+        summary["real_time_factor_incl_startup"] = summary["sim_time_s"] / wall
     dead = [
         p
         for p in graph.procs

@@ -127,15 +127,15 @@ def nose_profile(shape: str, length_m: float, radius_m: float, x_from_tip_m: np.
     raise ValueError(f"unknown nose shape {shape!r}")
 
 
-def aero_params(airframe: AirframeConfig, base_lift_factor: float = 1.0) -> np.ndarray:
+def aero_params(airframe: AirframeConfig, base_lift_factor: float | None = None) -> np.ndarray:
     """Build the float64 parameter array of :func:`aero_forces_moments`.
 
     Parameters
     ----------
     airframe : AirframeConfig
         Body diameter and length, nose length and shape, skin roughness (m).
-    base_lift_factor : float
-        Fraction of the slender-body lift ``2 S sin(a) cos(a)`` developed by the flat base when it is the
+    base_lift_factor : float, optional
+        Default: ``airframe.tail_first_base_lift_factor``. Fraction of the slender-body lift ``2 S sin(a) cos(a)`` developed by the flat base when it is the
         leading face (tail-first flow). 1 = slender-body momentum theory (default), 0 = none (fully
         separated leading edge). It decides the static stability of the tail-first descent
         (docs/aero.md, "Stability").
@@ -144,6 +144,8 @@ def aero_params(airframe: AirframeConfig, base_lift_factor: float = 1.0) -> np.n
     -------
     np.ndarray, shape (AP_HEADER + 2 n,)
     """
+    if base_lift_factor is None:
+        base_lift_factor = airframe.tail_first_base_lift_factor
     d = airframe.body_diameter_m
     r = 0.5 * d
     lb = airframe.body_length_m

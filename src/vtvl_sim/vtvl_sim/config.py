@@ -32,6 +32,13 @@ class AirframeConfig:
     surface_roughness_m: float = spec(
         20e-6, "m", 0.0, 1e-3, "equivalent sand-grain roughness of the skin (skin friction)"
     )
+    tail_first_base_lift_factor: float = spec(
+        1.0,
+        "-",
+        0.0,
+        1.0,
+        "fraction of slender-body lift the flat base develops when leading (tail-first); decides tail-first stability (docs/aero.md)",
+    )
     dry_mass_kg: float = spec(
         0.55, "kg", 0.01, 100.0, "mass of the airframe, avionics, gimbal, wheel and legs, without motors", lo_open=True
     )
@@ -166,7 +173,11 @@ class WindConfig:
     shear_exponent: float = spec(0.14, "-", 0.0, 1.0, "power-law shear exponent (0: uniform)")
     turbulence: str = spec("dryden", "", doc="turbulence model", choices=("none", "dryden"))
     turbulence_intensity_m_s: float = spec(
-        0.0, "m/s", 0.0, 20.0, "RMS turbulence velocity (0: off); MIL-HDBK-1797 light ~ 0.1 x wind speed"
+        0.0,
+        "m/s",
+        0.0,
+        20.0,
+        "vertical turbulence intensity sigma_w (0: off; MIL-F-8785C light: 0.1 x wind at 20 ft); horizontal intensities follow the low-altitude ratios",
     )
     gust_start_s: float = spec(-1.0, "s", -1.0, 1e4, "start of the 1-cosine gust (negative: no gust)")
     gust_duration_s: float = spec(1.0, "s", 0.01, 100.0, "gust duration", lo_open=True)

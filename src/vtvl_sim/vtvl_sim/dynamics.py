@@ -394,7 +394,7 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
         t_seg1 = t_bp[iseg + 1]
         u = seg_u[iseg]
         length = t_seg1 - t_seg0
-        nsteps = max(1, int(math.ceil(length / dt_max - 1e-9)))
+        nsteps = max(1, math.ceil(length / dt_max - 1e-9))
         h = length / nsteps
         for j in range(nsteps):
             ta = t_seg0 + j * h
@@ -427,7 +427,9 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
                     flags[FL_APOGEE_ARMED] = 1
                     ev[EV_LIFTOFF_T] = t_lift
                     if tb - t_lift > 0.0:
-                        rk4_step(t_lift, xl, tb - t_lift, u, wind_n, False, P, MP, at, af, ac, lt, lf, lc, aero_p, xb, work)
+                        rk4_step(
+                            t_lift, xl, tb - t_lift, u, wind_n, False, P, MP, at, af, ac, lt, lf, lc, aero_p, xb, work
+                        )
                     else:
                         xb[:] = xl
             else:
@@ -449,7 +451,27 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
                     return 1
                 if flags[FL_APOGEE_ARMED] != 0 and xa[IX_V + 2] > 0.0 and xb[IX_V + 2] <= 0.0:
                     xap = np.empty(NX)
-                    s = _locate(1, ta, xa, hh, xa[IX_V + 2], xb[IX_V + 2], u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, xap, work)
+                    s = _locate(
+                        1,
+                        ta,
+                        xa,
+                        hh,
+                        xa[IX_V + 2],
+                        xb[IX_V + 2],
+                        u,
+                        wind_n,
+                        P,
+                        MP,
+                        at,
+                        af,
+                        ac,
+                        lt,
+                        lf,
+                        lc,
+                        aero_p,
+                        xap,
+                        work,
+                    )
                     ev[EV_APOGEE_T] = ta + s
                     ev[EV_APOGEE_Z] = xap[IX_P + 2]
                     flags[FL_APOGEE_ARMED] = 0

@@ -50,7 +50,7 @@ class SimNode(Node):
             "act": self.create_publisher(JointState, "/truth/actuators", q),
             "events": self.create_publisher(cv.DiagnosticArray, "/vehicle/events", q),
         }
-        self.counts = dict.fromkeys(self.pub, 0)
+        self.counts = {p.topic_name: 0 for p in self.pub.values()}
         inputs = [t.strip() for t in self.run_cfg.lockstep_inputs.split(",") if t.strip()]
         unknown = [t for t in inputs if t not in (CMD, MOTOR)]
         if unknown:
@@ -87,8 +87,9 @@ class SimNode(Node):
         return True
 
     def _publish(self, name: str, msg) -> None:
-        self.pub[name].publish(msg)
-        self.counts[name] += 1
+        pub = self.pub[name]
+        pub.publish(msg)
+        self.counts[pub.topic_name] += 1
 
     def _publish_tick(self, out, t_ns: int) -> None:
         self._publish("clock", cv.clock_msg(t_ns))

@@ -107,6 +107,16 @@ class Actuators:
     impulse_ascent_ns: float  # delivered so far
     impulse_landing_ns: float
 
+    @property
+    def gimbal_rad(self) -> np.ndarray:
+        """``[gimbal_x_rad, gimbal_y_rad]``, rad."""
+        return np.array([self.gimbal_x_rad, self.gimbal_y_rad])
+
+    @property
+    def thrust_n(self) -> np.ndarray:
+        """``[thrust_ascent_n, thrust_landing_n]``, N."""
+        return np.array([self.thrust_ascent_n, self.thrust_landing_n])
+
 
 @dataclass(frozen=True)
 class TickOutput:
@@ -170,7 +180,9 @@ class Plant:
         self.tick_s = float(it.tick_s)
         self.dt_s = float(it.physics_dt_s)
         if cfg.wheel.inertia_kg_m2 >= cfg.airframe.dry_inertia_axial_kg_m2:
-            raise ValueError("wheel.inertia_kg_m2 must be smaller than airframe.dry_inertia_axial_kg_m2 (it is part of it)")
+            raise ValueError(
+                "wheel.inertia_kg_m2 must be smaller than airframe.dry_inertia_axial_kg_m2 (it is part of it)"
+            )
         ss_imu, ss_baro, ss_wind = np.random.SeedSequence(seed).spawn(3)
         self.imu_model = ImuModel(cfg.imu, cfg.atmosphere.latitude_rad, np.random.default_rng(ss_imu))
         self.baro_model = BaroModel(cfg.baro, cfg.atmosphere, np.random.default_rng(ss_baro))
@@ -295,7 +307,9 @@ class Plant:
     def initial_output(self) -> TickOutput:
         """The state at t = 0 (no sensor samples, no events)."""
         t = self.time_s
-        return TickOutput(t, [], [], self._truth(t, self._x, self._diag), self._actuators(t, self._x, self._diag), [], False)
+        return TickOutput(
+            t, [], [], self._truth(t, self._x, self._diag), self._actuators(t, self._x, self._diag), [], False
+        )
 
     def step(self, cmd_moment_b, fire_landing: bool = False) -> TickOutput:
         """Advance one tick ``t_k -> t_k+1``.
@@ -332,9 +346,18 @@ class Plant:
                 t_ig = t0 + self.cfg.landing_motor.ignition_delay_s
                 self._P[dyn.P_T_IGN_L] = t_ig
                 self._pending += [(t_ig, "landing_ignition"), (t_ig + self.landing.burn_time_s, "landing_burnout")]
-                events.append(Event(t0, "landing_fire_command", f"landing motor fire command; ignition at {t_ig:.3f} s", {"ignition_t_s": t_ig}))
+                events.append(
+                    Event(
+                        t0,
+                        "landing_fire_command",
+                        f"landing motor fire command; ignition at {t_ig:.3f} s",
+                        {"ignition_t_s": t_ig},
+                    )
+                )
             else:
-                events.append(Event(t0, "landing_fire_command", "landing motor fire command ignored: no landing motor", {}))
+                events.append(
+                    Event(t0, "landing_fire_command", "landing motor fire command ignored: no landing motor", {})
+                )
 
         # breakpoints in (t0, t1]
         imu_t = sample_times(t0, t1, self.cfg.imu.rate_hz)
@@ -376,7 +399,19 @@ class Plant:
         D_out = np.empty((nb, dyn.ND))
         ev = np.empty(dyn.EV_SIZE)
         status = dyn.integrate_tick(
-            x, t_bp, seg_u, self._wind_n, self._flags, self._P, self._MP, *self._curves(), self._aero_p, self.dt_s, X_out, D_out, ev
+            x,
+            t_bp,
+            seg_u,
+            self._wind_n,
+            self._flags,
+            self._P,
+            self._MP,
+            *self._curves(),
+            self._aero_p,
+            self.dt_s,
+            X_out,
+            D_out,
+            ev,
         )
         n_done = int(ev[dyn.EV_N_DONE])
         touchdown = status == 1
@@ -403,7 +438,13 @@ class Plant:
         # events
         if not math.isnan(ev[dyn.EV_LIFTOFF_T]):
             tl = float(ev[dyn.EV_LIFTOFF_T])
-            events.append(Event(tl, "liftoff", f"liftoff at {tl:.4f} s", {"mass_kg": float(d_last[dyn.DG_MASS])}))
+            d_l = self._evaluate(tl, x, seg_u[0])
+            vals = {
+                "thrust_n": float(d_l[dyn.DG_THRUST_A] + d_l[dyn.DG_THRUST_L]),
+                "weight_n": float(d_l[dyn.DG_MASS] * self._P[dyn.P_G]),
+                "mass_kg": float(d_l[dyn.DG_MASS]),
+            }
+            events.append(Event(tl, "liftoff", f"liftoff at {tl:.4f} s", vals))
         if not math.isnan(ev[dyn.EV_APOGEE_T]):
             ta = float(ev[dyn.EV_APOGEE_T])
             za = float(ev[dyn.EV_APOGEE_Z])
@@ -418,7 +459,14 @@ class Plant:
         if touchdown:
             events.append(self._touchdown_event(t_last, x_last))
         elif timeout:
-            events.append(Event(t_last, "timeout", f"no touchdown by max_time_s = {max_t:g} s", {"altitude_m": float(x_last[dyn.IX_P + 2])}))
+            events.append(
+                Event(
+                    t_last,
+                    "timeout",
+                    f"no touchdown by max_time_s = {max_t:g} s",
+                    {"altitude_m": float(x_last[dyn.IX_P + 2])},
+                )
+            )
         events.sort(key=lambda e: e.t_s)
 
         self._x = x_last.copy()

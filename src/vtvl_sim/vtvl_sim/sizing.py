@@ -114,6 +114,7 @@ def ascent(
     """
     m0 = other_mass_kg + motor.loaded_mass_kg
     tb = motor.burn_time_s
+
     # liftoff: first t with F(t) > m(t) g; the pad carries the vehicle before. Within a curve segment the
     # thrust is linear and the mass decreasing, so the first sign change of the excess is bracketed by points.
     def excess(t: float) -> float:
@@ -447,14 +448,16 @@ class Part:
 
 def thin_tube(name: str, mass_kg: float, z0_m: float, length_m: float, radius_m: float) -> Part:
     """Thin-walled cylindrical shell from ``z0_m`` to ``z0_m + length_m``: I_t = m (r^2/2 + L^2/12), I_a = m r^2."""
-    return Part(name, mass_kg, z0_m + 0.5 * length_m, mass_kg * (radius_m**2 / 2 + length_m**2 / 12),
-                mass_kg * radius_m**2)
+    return Part(
+        name, mass_kg, z0_m + 0.5 * length_m, mass_kg * (radius_m**2 / 2 + length_m**2 / 12), mass_kg * radius_m**2
+    )
 
 
 def solid_cylinder(name: str, mass_kg: float, z0_m: float, length_m: float, radius_m: float) -> Part:
     """Uniform solid cylinder: I_t = m (r^2/4 + L^2/12), I_a = m r^2 / 2."""
-    return Part(name, mass_kg, z0_m + 0.5 * length_m, mass_kg * (radius_m**2 / 4 + length_m**2 / 12),
-                mass_kg * radius_m**2 / 2)
+    return Part(
+        name, mass_kg, z0_m + 0.5 * length_m, mass_kg * (radius_m**2 / 4 + length_m**2 / 12), mass_kg * radius_m**2 / 2
+    )
 
 
 def ring(name: str, mass_kg: float, z_m: float, r_in_m: float, r_out_m: float, length_m: float = 0.0) -> Part:
@@ -468,8 +471,9 @@ def point(name: str, mass_kg: float, z_m: float) -> Part:
     return Part(name, mass_kg, z_m, 0.0, 0.0)
 
 
-def thin_ogive_shell(name: str, mass_kg: float, z_base_m: float, length_m: float, radius_m: float,
-                     n: int = 4001) -> Part:
+def thin_ogive_shell(
+    name: str, mass_kg: float, z_base_m: float, length_m: float, radius_m: float, n: int = 4001
+) -> Part:
     """Tangent-ogive thin shell (uniform areal density), base at ``z_base_m``, tip at ``z_base_m + length_m``.
 
     Integrated numerically over the surface: dA = 2 pi r(s) sqrt(1 + r'(s)^2) ds.
@@ -536,7 +540,6 @@ def report(vehicle_yaml: str) -> str:
     from pathlib import Path
 
     from vtvl_common.params import load_config
-
     from vtvl_sim.config import VehicleConfig
     from vtvl_sim.motor import load_eng
 

@@ -198,6 +198,13 @@ class WindModel:
     dt_s : float
         Time between consecutive :meth:`step` calls (the lockstep tick), s.
 
+    Attributes
+    ----------
+    turbulence_axes_n : np.ndarray, shape (3, 3)
+        Columns: the u (downwind), v (left of downwind) and w (up) turbulence axes in n.
+    last_turbulence_n : np.ndarray, shape (3,)
+        Turbulence part of the last returned wind, m/s, n frame (for analysis).
+
     Notes
     -----
     The k-th call of :meth:`step` (k = 0, 1, ...) returns the turbulence state of instant ``k·dt``; the

@@ -1,0 +1,155 @@
+"""Gimbal and reaction wheel (eqs. 21-24): timing, saturation, signs."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from vtvl_sim import dynamics as dyn
+from vtvl_sim.actuators import ActuatorTiming, gimbal_force, wheel_torque
+from vtvl_sim.config import VehicleConfig
+from vtvl_sim.plant import Plant
+
+LIMIT = math.radians(5.0)
+
+
+def _eq21_source_time(t: Fraction, delay=Fraction(7, 100), sample=Fraction(2, 100)) -> Fraction:
+    """round(t - delay, sample) with exact rationals, round half up."""
+    x = (t - delay) / sample
+    return math.floor(x + Fraction(1, 2)) * sample
+
+
+def test_gimbal_timing_matches_eq21_exactly():
+    timing = ActuatorTiming(0.02, 0.07, 0.02, 0.01)
+    for num in range(0, 4000):  # t = num / 10000 s over 0.4 s, incl. every grid instant
+        t = Fraction(num, 10000)
+        src = _eq21_source_time(t)
+        expect_tick = math.floor(src / Fraction(2, 100))  # command of the tick that was active at src
+        assert timing.gimbal_source(float(t)) == expect_tick, float(t)
+    # the gimbal source is constant over each tick: the only breakpoint inside a tick is the wheel's
+    for k in range(20):
+        assert timing.switch_times(k) == [pytest.approx(k * 0.02 + 0.01, abs=1e-12)]
+
+
+def test_gimbal_step_appears_at_eq21_instant_not_before():
+    """A step in u_x commanded at t_c = 0.1 s moves the vehicle from t_c + 0.06 s on, not earlier."""
+    cfg = VehicleConfig(aero_enabled=False)
+    plant = Plant.from_config(cfg, _config_dir(), seed=0, gravity_m_s2=0.0)
+    plant.set_state([0, 0, 50.0], [0, 0, 0])
+    k_c = 5
+    t_c = k_c * 0.02
+    omega_x = {}
+    for k in range(12):
+        out = plant.step(np.array([0.01 if k >= k_c else 0.0, 0.0, 0.0]), False)
+        omega_x[round(out.truth.t_s, 6)] = out.truth.omega_b[0]
+    assert omega_x[round(t_c + 0.06, 6)] == 0.0
+    assert omega_x[round(t_c + 0.08, 6)] > 0.0
+    # I dw/dt = u over exactly 0.02 s
+    it = out.truth.inertia_b_kg_m2[0]
+    assert omega_x[round(t_c + 0.08, 6)] == pytest.approx(0.01 * 0.02 / it, rel=1e-3)
+
+
+def _config_dir():
+    from pathlib import Path
+
+    return Path(__file__).resolve().parents[2] / "src" / "vtvl_bringup" / "config"
+
+
+@pytest.mark.parametrize("ux,uy", [(0.02, 0.0), (0.0, -0.03), (0.015, 0.01)])
+def test_unsaturated_gimbal_moment_equals_command(ux, uy):
+    thrust, lever = 15.0, 0.22
+    fx, fy, fz, mx, my, mz = gimbal_force(ux, uy, thrust, lever, LIMIT)
+    f = np.array([fx, fy, fz])
+    assert np.linalg.norm(f) == pytest.approx(thrust, rel=1e-12)
+    m_ref = np.cross([0.0, 0.0, -lever], f)  # moment of the force applied at the pivot, about the CG
+    np.testing.assert_allclose([mx, my, mz], m_ref, atol=1e-15)
+    np.testing.assert_allclose([mx, my, mz], [ux, uy, 0.0], atol=1e-14)
+
+
+def test_gimbal_saturates_at_5_degrees():
+    thrust, lever = 10.0, 0.2
+    ux, uy = 2.0, -1.0  # far beyond what 5 deg can give
+    fx, fy, fz, mx, my, mz = gimbal_force(ux, uy, thrust, lever, LIMIT)
+    f = np.array([fx, fy, fz])
+    assert np.linalg.norm(f) == pytest.approx(thrust, rel=1e-12)
+    deflection = math.acos(fz / thrust)
+    assert deflection == pytest.approx(LIMIT, rel=1e-12)
+    # lateral force keeps the direction of eq. 21's f = [-u_y, u_x]
+    lat = np.array([fx, fy])
+    np.testing.assert_allclose(lat / np.linalg.norm(lat), np.array([-uy, ux]) / math.hypot(ux, uy), atol=1e-12)
+    # the moment is that of the saturated force (not the command, eq. 24 as written)
+    np.testing.assert_allclose([mx, my, mz], np.cross([0.0, 0.0, -lever], f), atol=1e-14)
+    assert math.hypot(mx, my) == pytest.approx(lever * thrust * math.sin(LIMIT), rel=1e-12)
+
+
+def test_no_thrust_no_moment():
+    assert gimbal_force(0.05, -0.05, 0.0, 0.2, LIMIT) == (0.0,) * 6
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_positive_command_gives_positive_angular_acceleration(axis):
+    cfg = VehicleConfig(aero_enabled=False)
+    plant = Plant.from_config(cfg, _config_dir(), seed=0)
+    plant.set_state([0, 0, 50.0], [0, 0, 0])
+    x = plant.state
+    u = np.zeros(3)
+    u[axis] = 0.01
+    xdot = np.empty(dyn.NX)
+    diag = np.empty(dyn.ND)
+    t = 0.5  # motor burning
+    dyn.evaluate(t, x, u, np.zeros(3), False, plant._P, plant._MP, *plant._curves(), plant._aero_p, xdot, diag)
+    wdot = xdot[dyn.SL_W]
+    assert wdot[axis] > 0.0
+    others = [i for i in range(3) if i != axis]
+    assert np.all(np.abs(wdot[others]) < 1e-12)
+    if axis < 2:
+        # lateral force of the thrust at the tail: the nose turns the way the moment says, so for +u_x the
+        # thrust pushes the tail toward +y (the nose, rotating about +x, moves toward -y), for +u_y toward -x
+        a_b = (diag[dyn.DG_SF_B : dyn.DG_SF_B + 3]) * diag[dyn.DG_MASS]
+        expect_sign = np.array([0.0, 1.0]) if axis == 0 else np.array([-1.0, 0.0])
+        assert np.sign(a_b[:2]) @ expect_sign == 1.0
+        lever = diag[dyn.DG_CG] - cfg.gimbal.pivot_from_tail_m
+        np.testing.assert_allclose(np.cross([0, 0, -lever], a_b), u, atol=1e-12)
+
+
+def test_wheel_torque_limits():
+    assert wheel_torque(0.2, 0.0, 0.05, 1000.0) == 0.05
+    assert wheel_torque(-0.2, 0.0, 0.05, 1000.0) == -0.05
+    # body torque -u pushes the wheel speed up (+): refused at +max speed, allowed the other way
+    assert wheel_torque(-0.01, 1000.0, 0.05, 1000.0) == 0.0
+    assert wheel_torque(0.01, 1000.0, 0.05, 1000.0) == 0.01
+    assert wheel_torque(0.01, -1000.0, 0.05, 1000.0) == 0.0
+
+
+def test_wheel_delay_and_speed_on_pad():
+    """On the pad (body held) the wheel obeys J dOmega/dt = -u_z from t_c + delay on; speed saturates."""
+    cfg = VehicleConfig(aero_enabled=False)
+    cfg = replace(cfg, integration=replace(cfg.integration, pad_hold_s=100.0, max_time_s=200.0))
+    plant = Plant.from_config(cfg, _config_dir(), seed=0)
+    j = cfg.wheel.inertia_kg_m2
+    u = -0.01
+    k_c = 3
+    speeds = []
+    for k in range(60):
+        out = plant.step(np.array([0.0, 0.0, u if k >= k_c else 0.0]), False)
+        speeds.append(out.actuators.wheel_speed_rad_s)
+    # tick k_c ends at t_c + 0.02: torque applied over [t_c + 0.01, t_c + 0.02]
+    assert speeds[k_c - 1] == 0.0
+    assert speeds[k_c] == pytest.approx(-u / j * 0.01, rel=1e-12)
+    assert speeds[k_c + 5] == pytest.approx(-u / j * (0.01 + 5 * 0.02), rel=1e-12)
+    # keep pushing: the speed stops at max_speed (to within one RK4 sub-step of torque)
+    for _ in range(200):
+        out = plant.step(np.array([0.0, 0.0, -0.05]), False)
+    assert cfg.wheel.max_speed_rad_s <= out.actuators.wheel_speed_rad_s <= cfg.wheel.max_speed_rad_s + 0.05 / j * 0.002
+    assert out.actuators.wheel_torque_nm == 0.0
+
+
+def test_wheel_timing_with_mid_tick_delay():
+    timing = ActuatorTiming(0.02, 0.07, 0.02, 0.013)
+    assert timing.switch_times(4) == [pytest.approx(4 * 0.02 + 0.013)]
+    assert timing.wheel_source(0.08 + 0.0129) == 3
+    assert timing.wheel_source(0.08 + 0.0131) == 4

@@ -1,0 +1,323 @@
+"""The reference vehicle file (config/vehicle.yaml), its validation, and the 1-D sizing (vtvl_sim.sizing)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from scipy.integrate import quad, solve_ivp
+
+from vtvl_common.params import ConfigError, describe, flatten, load_config
+from vtvl_sim import sizing
+from vtvl_sim.config import VehicleConfig
+from vtvl_sim.motor import cumulative_impulse, load_eng
+
+ROOT = Path(__file__).resolve().parents[2]
+CONFIG = ROOT / "src" / "vtvl_bringup" / "config"
+VEHICLE = CONFIG / "vehicle.yaml"
+G = sizing.G0
+
+
+@pytest.fixture(scope="module")
+def cfg() -> VehicleConfig:
+    return load_config(VehicleConfig, [VEHICLE], "vtvl_sim")
+
+
+@pytest.fixture(scope="module")
+def f15():
+    return load_eng(CONFIG / "motors" / "Estes_F15.eng")
+
+
+def _area(cfg):
+    return math.pi * cfg.airframe.body_diameter_m**2 / 4
+
+
+# ---------------------------------------------------------------- the file
+
+
+def test_vehicle_yaml_equals_schema_defaults(cfg):
+    assert cfg == VehicleConfig()
+
+
+def test_vehicle_yaml_lists_every_key_with_unit_comment():
+    doc = yaml.safe_load(VEHICLE.read_text())
+    params = doc["vtvl_sim"]["ros__parameters"]
+
+    def flat(d, pre=""):
+        out = {}
+        for k, v in d.items():
+            out.update(flat(v, f"{pre}{k}.") if isinstance(v, dict) else {f"{pre}{k}": v})
+        return out
+
+    assert set(flat(params)) == set(flatten(VehicleConfig()))
+    # each leaf's comment carries the schema's unit and meaning (so the file cannot drift from config.py)
+    lines, group = {}, ""
+    for ln in VEHICLE.read_text().splitlines():
+        m = re.match(r"^(\s+)(\w+):\s*(\S?)", ln)
+        if not m or ln.lstrip().startswith("#"):
+            continue
+        if m.group(3) == "" and len(m.group(1)) == 4:
+            group = m.group(2) + "."
+        elif m.group(3):
+            lines[(group if len(m.group(1)) == 6 else "") + m.group(2)] = ln
+    for key, _default, ps in describe(VehicleConfig):
+        line = lines.get(key, "")
+        assert f"[{ps.unit or '-'}]" in line and ps.doc in line, f"stale or missing comment for {key}"
+    for line in VEHICLE.read_text().splitlines():
+        if re.match(r"^\s+\w+: \S", line):  # a leaf
+            assert re.search(r"# \[[^\]]+\][ :]", line), f"no '# [unit] range: meaning' comment: {line!r}"
+
+
+def test_motor_files_referenced_by_vehicle_exist(cfg):
+    for m in (cfg.ascent_motor, cfg.landing_motor):
+        assert load_eng(CONFIG / m.eng_file).name == "F15"
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_refuses_negative_mass(tmp_path):
+    p = _write(tmp_path, "vtvl_sim:\n  ros__parameters:\n    airframe:\n      dry_mass_kg: -0.2\n")
+    with pytest.raises(ConfigError) as ei:
+        load_config(VehicleConfig, [p], "vtvl_sim")
+    e = ei.value
+    assert e.source == str(p) and e.key == "airframe.dry_mass_kg"
+    assert str(p) in str(e) and "airframe.dry_mass_kg" in str(e) and "below the valid range" in str(e)
+
+
+def test_refuses_unknown_key(tmp_path):
+    p = _write(tmp_path, "vtvl_sim:\n  ros__parameters:\n    airframe:\n      dry_mas_kg: 0.5\n")
+    with pytest.raises(ConfigError) as ei:
+        load_config(VehicleConfig, [VEHICLE, p], "vtvl_sim")
+    assert ei.value.source == str(p) and ei.value.key == "airframe.dry_mas_kg"
+    assert "unknown key" in str(ei.value) and "airframe.dry_mass_kg" in str(ei.value)
+
+
+def test_refuses_missing_and_malformed_files(tmp_path):
+    missing = tmp_path / "nope.yaml"
+    with pytest.raises(ConfigError) as ei:
+        load_config(VehicleConfig, [missing], "vtvl_sim")
+    assert str(missing) in str(ei.value) and "not found" in str(ei.value)
+    bad = _write(tmp_path, "vtvl_sim:\n  ros__parameters:\n    airframe: {dry_mass_kg: 0.5\n")
+    with pytest.raises(ConfigError) as ei:
+        load_config(VehicleConfig, [bad], "vtvl_sim")
+    assert str(bad) in str(ei.value) and "malformed YAML" in str(ei.value)
+
+
+def test_refuses_wrong_type(tmp_path):
+    p = _write(tmp_path, "vtvl_sim:\n  ros__parameters:\n    wheel:\n      inertia_kg_m2: heavy\n")
+    with pytest.raises(ConfigError) as ei:
+        load_config(VehicleConfig, [p], "vtvl_sim")
+    assert ei.value.key == "wheel.inertia_kg_m2" and "must be a number" in str(ei.value)
+
+
+# ---------------------------------------------------------------- mass properties
+
+
+def test_dry_mass_properties_match_documented_parts(cfg):
+    tot = sizing.combine(sizing.reference_dry_parts())
+    a = cfg.airframe
+    assert tot.mass_kg == pytest.approx(a.dry_mass_kg, rel=1e-12)
+    assert tot.cg_from_tail_m == pytest.approx(a.dry_cg_from_tail_m, abs=1e-3)
+    assert tot.inertia_transverse_kg_m2 == pytest.approx(a.dry_inertia_transverse_kg_m2, rel=0.01)
+    assert tot.inertia_axial_kg_m2 == pytest.approx(a.dry_inertia_axial_kg_m2, rel=0.01)
+    rotor = next(p for p in sizing.reference_dry_parts() if "rotor" in p.name)
+    assert rotor.inertia_axial_kg_m2 == pytest.approx(cfg.wheel.inertia_kg_m2, rel=0.02)
+
+
+def test_combine_parallel_axis_two_halves_make_one_tube():
+    whole = sizing.thin_tube("w", 2.0, 0.0, 1.0, 0.1)
+    halves = sizing.combine([sizing.thin_tube("a", 1.0, 0.0, 0.5, 0.1), sizing.thin_tube("b", 1.0, 0.5, 0.5, 0.1)])
+    assert halves.cg_from_tail_m == pytest.approx(whole.cg_from_tail_m)
+    assert halves.inertia_transverse_kg_m2 == pytest.approx(whole.inertia_transverse_kg_m2, rel=1e-12)
+    assert halves.inertia_axial_kg_m2 == pytest.approx(whole.inertia_axial_kg_m2, rel=1e-12)
+
+
+def test_ogive_shell_against_cone_like_bounds():
+    # a tangent ogive shell's CG lies between a cone shell's (L/3 from base) and the base; axial inertia < m R^2
+    L, R, m = 0.18, 0.038, 1.0
+    o = sizing.thin_ogive_shell("o", m, 0.0, L, R)
+    assert L / 3 * 0.8 < o.cg_from_tail_m < L / 2
+    assert 0.5 * m * R**2 < o.inertia_axial_kg_m2 < m * R**2
+
+
+# ---------------------------------------------------------------- 1-D sizing against independent references
+
+
+def _vacuum_closed_form(other, motor, t_lo):
+    """Rocket equation after liftoff: v(t) = c ln(m_lo / m(t)) - g (t - t_lo), m burning with impulse."""
+    c = motor.total_impulse_ns / motor.propellant_mass_kg
+
+    def mass(t):
+        return other + motor.loaded_mass_kg - motor.propellant_mass_kg * motor.impulse(t) / motor.total_impulse_ns
+
+    m_lo = mass(t_lo)
+
+    def v(t):
+        return c * math.log(m_lo / mass(t)) - G * (t - t_lo)
+
+    return v, mass
+
+
+def test_vacuum_ascent_matches_rocket_equation(cfg, f15):
+    other = cfg.airframe.dry_mass_kg + f15.loaded_mass_kg
+    a = sizing.ascent(other, f15)
+    # liftoff where thrust equals weight
+    assert f15.thrust(a.liftoff_time_s) == pytest.approx((other + f15.mass_kg(a.liftoff_time_s)) * G, rel=1e-9)
+    v, _ = _vacuum_closed_form(other, f15, a.liftoff_time_s)
+    tb = f15.burn_time_s
+    assert a.burnout_velocity_m_s == pytest.approx(v(tb), rel=1e-8)
+    pts = [t for t in f15.time_s if a.liftoff_time_s < t < tb]
+    h_bo = quad(v, a.liftoff_time_s, tb, points=pts, limit=200, epsabs=1e-10)[0]
+    assert a.burnout_height_m == pytest.approx(h_bo, rel=1e-7)
+    assert a.apogee_m == pytest.approx(h_bo + v(tb) ** 2 / (2 * G), rel=1e-7)
+    assert a.apogee_time_s == pytest.approx(tb + v(tb) / G, rel=1e-8)
+
+
+def test_drag_coast_matches_closed_form(cfg, f15):
+    other = cfg.airframe.dry_mass_kg + f15.loaded_mass_kg
+    cda = sizing.CD_ASCENT * _area(cfg)
+    a = sizing.ascent(other, f15, cda)
+    vac = sizing.ascent(other, f15)
+    assert a.apogee_m < vac.apogee_m and a.burnout_velocity_m_s < vac.burnout_velocity_m_s
+    m = a.burnout_mass_kg
+    vt2 = 2 * m * G / (sizing.RHO0 * cda)
+    coast = vt2 / (2 * G) * math.log1p(a.burnout_velocity_m_s**2 / vt2)
+    assert a.apogee_m - a.burnout_height_m == pytest.approx(coast, rel=1e-7)
+
+
+def test_drag_ascent_burn_against_independent_rk4(cfg, f15):
+    other = cfg.airframe.dry_mass_kg + f15.loaded_mass_kg
+    cda = sizing.CD_ASCENT * _area(cfg)
+    a = sizing.ascent(other, f15, cda)
+    dt = 1e-4
+    t, h, v = a.liftoff_time_s, 0.0, 0.0
+
+    def acc(t, v):
+        m = other + f15.mass_kg(t)
+        return f15.thrust(t) / m - G - 0.5 * sizing.RHO0 * cda * v * abs(v) / m
+
+    while t < f15.burn_time_s - 1e-12:
+        s = min(dt, f15.burn_time_s - t)
+        k1v, k1h = acc(t, v), v
+        k2v, k2h = acc(t + s / 2, v + s / 2 * k1v), v + s / 2 * k1v
+        k3v, k3h = acc(t + s / 2, v + s / 2 * k2v), v + s / 2 * k2v
+        k4v, k4h = acc(t + s, v + s * k3v), v + s * k3v
+        v += s / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        h += s / 6 * (k1h + 2 * k2h + 2 * k3h + k4h)
+        t += s
+    assert a.burnout_velocity_m_s == pytest.approx(v, rel=1e-5)
+    assert a.burnout_height_m == pytest.approx(h, rel=1e-5)
+
+
+def test_vacuum_landing_burn_against_rocket_equation(cfg, f15):
+    other = cfg.airframe.dry_mass_kg + f15.casing_mass_kg
+    sol = sizing.landing_ignition(other, f15)
+    c = f15.total_impulse_ns / f15.propellant_mass_kg
+    m0, m1 = other + f15.loaded_mass_kg, other + f15.casing_mass_kg
+    dv = c * math.log(m0 / m1) - G * f15.burn_time_s
+    assert sol.delta_v_m_s == pytest.approx(dv, rel=1e-12)
+    assert sol.ignition_speed_m_s == pytest.approx(dv, rel=1e-12)
+
+    def v_down(t):  # downward speed during the burn, from -dv at ignition
+        return dv - (c * math.log(m0 / (other + f15.mass_kg(t))) - G * t)
+
+    d = quad(v_down, 0.0, f15.burn_time_s, points=list(f15.time_s[1:-1]), limit=200, epsabs=1e-10)[0]
+    assert sol.ignition_height_m == pytest.approx(d, rel=1e-7)
+    r = sizing.landing_burn(other, f15, -dv)
+    assert r.final_velocity_m_s == pytest.approx(0.0, abs=1e-7)
+
+
+def test_drag_landing_ignition_ends_at_rest(cfg, f15):
+    other = cfg.airframe.dry_mass_kg + f15.casing_mass_kg
+    cda = sizing.CD_DESCENT * _area(cfg)
+    sol = sizing.landing_ignition(other, f15, cda, k=0.85)
+    r = sizing.landing_burn(other, f15, -sol.ignition_speed_m_s, cda, k=0.85)
+    assert r.final_velocity_m_s == pytest.approx(0.0, abs=1e-6)
+    assert -r.height_change_m == pytest.approx(sol.ignition_height_m, rel=1e-12)
+
+
+@pytest.mark.parametrize("cda", [0.0, 0.004])
+def test_fall_closed_forms_against_solve_ivp(cda):
+    m = 0.7
+    sol = solve_ivp(
+        lambda t, y: [-y[1], G - 0.5 * sizing.RHO0 * cda * y[1] ** 2 / m],
+        (0.0, 4.0),
+        [0.0, 0.0],
+        rtol=1e-11,
+        atol=1e-11,
+        dense_output=True,
+    )
+    for t in (1.0, 2.5, 4.0):
+        drop, speed = -sol.sol(t)[0], sol.sol(t)[1]
+        assert sizing.fall_to_height(m, drop, cda) == pytest.approx(speed, rel=1e-7)
+        assert sizing.fall_height_for_speed(m, speed, cda) == pytest.approx(drop, rel=1e-7)
+
+
+# ---------------------------------------------------------------- documented margins (docs/vehicle.md)
+
+
+def test_reference_vehicle_lifts_off_cleanly(cfg, f15):
+    m0 = cfg.airframe.dry_mass_kg + 2 * f15.loaded_mass_kg
+    a = sizing.ascent(cfg.airframe.dry_mass_kg + f15.loaded_mass_kg, f15)
+    assert a.liftoff_mass_kg == pytest.approx(m0)
+    assert a.liftoff_time_s < 0.16  # inside the initial ramp, before 10 % of the impulse
+    assert f15.impulse(a.liftoff_time_s) < 0.1 * f15.total_impulse_ns
+    assert f15.average_thrust_n / (m0 * G) > 1.9
+    # thrust stays above weight from liftoff to the final tail-off, and above 1.7 x weight after the ramp
+    ts = np.linspace(a.liftoff_time_s + 1e-3, 3.35, 500)
+    w = (cfg.airframe.dry_mass_kg + f15.loaded_mass_kg + f15.mass_kg(ts)) * G
+    assert np.all(f15.thrust(ts) > w)
+    late = ts > 0.3
+    assert np.all(f15.thrust(ts[late]) > 1.7 * w[late])
+
+
+def test_reference_vehicle_landing_feasible_with_surplus(cfg, f15):
+    d = cfg.landing_motor.ignition_delay_s
+    vac = sizing.feasibility(cfg.airframe.dry_mass_kg, f15, f15, d)
+    assert vac.feasible and vac.apogee_margin_m > 20.0 and vac.delta_v_surplus_m_s > 4.0
+    assert 0.0 < math.degrees(vac.tilt_rad) < 25.0
+    area = _area(cfg)
+    drag = sizing.feasibility(cfg.airframe.dry_mass_kg, f15, f15, d, sizing.CD_ASCENT * area, sizing.CD_DESCENT * area)
+    assert drag.feasible and drag.delta_v_surplus_m_s > 10.0 and math.degrees(drag.tilt_rad) < 36.0
+    # the constant-tilt solution really lands: vertical burn with k from the actual fall speed ends at rest
+    other = cfg.airframe.dry_mass_kg + f15.casing_mass_kg
+    v_ign = sizing.fall_to_height(
+        drag.landing_mass_kg, drag.ascent.apogee_m - drag.ignition_height_m, sizing.CD_DESCENT * area
+    )
+    r = sizing.landing_burn(other, f15, -v_ign, sizing.CD_DESCENT * area, k=drag.up_fraction)
+    assert r.final_velocity_m_s == pytest.approx(0.0, abs=1e-5)
+    assert drag.ignition_height_m + r.height_change_m == pytest.approx(0.0, abs=1e-4)
+    # the fire command precedes ignition by the delay on the free fall (vacuum: closed form)
+    v_i, h_i = vac.ignition_speed_m_s, vac.ignition_height_m
+    assert vac.command_speed_m_s == pytest.approx(v_i - G * d, rel=1e-9)
+    assert vac.command_height_m == pytest.approx(h_i + v_i * d - 0.5 * G * d * d, rel=1e-9)
+    assert vac.command_height_m < vac.ascent.apogee_m
+
+
+def _scaled(motor, s):
+    f = np.array(motor.thrust_n) * s
+    return dataclasses.replace(motor, thrust_n=f, cum_impulse_ns=cumulative_impulse(motor.time_s, f))
+
+
+def test_reference_vehicle_tolerates_motor_dispersion_with_drag(cfg, f15):
+    area = _area(cfg)
+    hot, weak = _scaled(f15, 1.10), _scaled(f15, 0.90)
+    f = sizing.feasibility(cfg.airframe.dry_mass_kg, hot, weak, 0.1, sizing.CD_ASCENT * area, sizing.CD_DESCENT * area)
+    assert f.feasible and f.delta_v_surplus_m_s > 1.0
+    # and the documented limitation: without drag a 5 % hot / 5 % weak pair is a shortfall
+    g = sizing.feasibility(cfg.airframe.dry_mass_kg, _scaled(f15, 1.05), _scaled(f15, 0.95), 0.1)
+    assert not g.feasible and g.delta_v_surplus_m_s < 0.0
+
+
+def test_heavier_vehicle_has_less_surplus(f15):
+    s = [sizing.feasibility(m, f15, f15).delta_v_surplus_m_s for m in (0.45, 0.55, 0.65)]
+    assert s[0] > s[1] > s[2] > 0.0
