@@ -6,12 +6,14 @@ from setuptools import find_packages, setup
 
 PACKAGE = "vtvl_bringup"
 
+
 def _tree(src):
     out = {}
     for root, _dirs, files in os.walk(src):
         if files:
             out.setdefault(os.path.join("share", PACKAGE, root), []).extend(os.path.join(root, f) for f in files)
     return list(out.items())
+
 
 setup(
     name=PACKAGE,
@@ -21,18 +23,19 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
-    ] + _tree('config'),
+        *_tree("config"),
+    ],
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="VTVL SIL maintainers",
     maintainer_email="maintainers@vtvl-sil.invalid",
-    description="Graph launcher, MCAP recorder and player, in-process runner, plots and configs for the VTVL SIL.",
+    description="Graph launcher, MCAP recorder and player, in-process runner, plots and configs.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            'vtvl_recorder = vtvl_bringup.recorder_node:main',
-            'vtvl_player = vtvl_bringup.player_node:main',
-            'vtvl_open_loop = vtvl_bringup.open_loop_node:main'
+            "vtvl_recorder = vtvl_bringup.recorder_node:main",
+            "vtvl_player = vtvl_bringup.player_node:main",
+            "vtvl_open_loop = vtvl_bringup.open_loop_node:main",
         ],
     },
 )

@@ -17,7 +17,7 @@ setup(
     zip_safe=True,
     maintainer="VTVL SIL maintainers",
     maintainer_email="maintainers@vtvl-sil.invalid",
-    description="Shared ROS-free math and schemas, plus the one place that converts to and from ROS messages.",
+    description="Shared ROS-free math and parameter schemas; the one ROS message conversion module.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [],

@@ -1,7 +1,5 @@
 """ament_python package vtvl_sim: builds with colcon and installs editable with pip."""
 
-import os
-
 from setuptools import find_packages, setup
 
 PACKAGE = "vtvl_sim"
@@ -19,11 +17,9 @@ setup(
     zip_safe=True,
     maintainer="VTVL SIL maintainers",
     maintainer_email="maintainers@vtvl-sil.invalid",
-    description="6-DOF VTVL model-rocket plant: dynamics, motors, aerodynamics, ISA atmosphere, wind, actuators and sensors; lockstep sim node.",
+    description="6-DOF VTVL model-rocket plant with sensors, and the lockstep sim node.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [
-            'vtvl_sim = vtvl_sim.node:main'
-        ],
+        "console_scripts": ["vtvl_sim = vtvl_sim.node:main"],
     },
 )

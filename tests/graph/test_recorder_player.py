@@ -71,7 +71,7 @@ def _stamp(t_ns):
 
 def _start_recorder(procs, bag, tmp_path, extra=()):
     log = open(tmp_path / "recorder.log", "w")
-    cmd = [str(BIN / "recorder"), "--ros-args", "-p", f"bag_path:={bag}",
+    cmd = [str(BIN / "vtvl_recorder"), "--ros-args", "-p", f"bag_path:={bag}",
            "-p", "topics:=[/clock,/imu,/truth/odom]", "-p", "flush_period_s:=0.2", *extra]  # fmt: skip
     procs.append(subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=os.environ.copy()))
     return procs[-1]

@@ -101,8 +101,14 @@ def test_lockstep_is_deterministic_with_a_slow_node_and_matches_in_process(tmp_p
 
 
 def test_silent_controller_is_a_fault_and_the_run_finishes(tmp_path):
-    rc, s = _run(tmp_path, "silent", overrides=SHORT, controller="open_loop",
-                 open_loop={"silent_after_s": 1.0}, lockstep_timeout_s=0.3)
+    rc, s = _run(
+        tmp_path,
+        "silent",
+        overrides=SHORT,
+        controller="open_loop",
+        open_loop={"silent_after_s": 1.0},
+        lockstep_timeout_s=0.3,
+    )
     assert rc == 0, sil.format_summary(s)
     assert s["completed"] and s["sim_time_s"] == pytest.approx(4.0)
     kinds = [(f["values"]["kind"], f["values"]["topic"]) for f in s["faults"]]
@@ -116,8 +122,14 @@ def test_silent_controller_is_a_fault_and_the_run_finishes(tmp_path):
 
 def _script(*args: str, **popen) -> subprocess.Popen:
     env = dict(os.environ, VTVL_IN_VENV="1")
-    return subprocess.Popen([sys.executable, str(ROOT / "scripts" / "run_sil.py"), *args], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
+    return subprocess.Popen(
+        [sys.executable, str(ROOT / "scripts" / "run_sil.py"), *args],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **popen,
+    )
 
 
 @pytest.mark.parametrize(
@@ -145,8 +157,16 @@ def test_bad_input_is_refused_before_any_process_starts(tmp_path, content, expec
 
 def test_sigterm_mid_run_leaves_no_process_and_a_readable_bag(tmp_path):
     run_dir = tmp_path / "term"
-    p = _script("--run-dir", str(run_dir), "--quiet", "--realtime", "--max-time", "30",
-                "--summary-json", str(tmp_path / "s.json"))
+    p = _script(
+        "--run-dir",
+        str(run_dir),
+        "--quiet",
+        "--realtime",
+        "--max-time",
+        "30",
+        "--summary-json",
+        str(tmp_path / "s.json"),
+    )
     deadline = time.monotonic() + 60
     bag = run_dir / "bag"
     try:

@@ -36,8 +36,8 @@ def test_stop_all_kills_ignoring_processes_and_their_children(tmp_path):
     code = (
         "import signal, subprocess, sys, time\n"
         "signal.signal(signal.SIGINT, signal.SIG_IGN); signal.signal(signal.SIGTERM, signal.SIG_IGN)\n"
-        "c = subprocess.Popen([sys.executable, '-c', 'import signal,time; signal.signal(signal.SIGTERM, signal.SIG_IGN);"
-        " time.sleep(60)'])\n"
+        "c = subprocess.Popen([sys.executable, '-c',"
+        " 'import signal,time; signal.signal(signal.SIGTERM, signal.SIG_IGN); time.sleep(60)'])\n"
         "print('child', c.pid, flush=True); time.sleep(60)\n"
     )
     p = g.start("stubborn", [sys.executable, "-c", code])

@@ -10,8 +10,9 @@ from vtvl_bringup.open_loop import OpenLoopCommander, OpenLoopConfig
 
 
 def test_constant_sine_start_and_fire():
-    c = OpenLoopCommander(OpenLoopConfig(moment_amplitude_nm=(0.1, 0.0, -0.2), moment_start_s=1.0,
-                                         fire_landing_at_s=5.0))
+    c = OpenLoopCommander(
+        OpenLoopConfig(moment_amplitude_nm=(0.1, 0.0, -0.2), moment_start_s=1.0, fire_landing_at_s=5.0)
+    )
     u, fire = c.step(0.5)
     assert np.all(u == 0.0) and not fire
     u, fire = c.step(5.0)

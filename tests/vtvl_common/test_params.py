@@ -8,7 +8,16 @@ from dataclasses import dataclass, field
 import pytest
 import yaml
 
-from vtvl_common.params import ConfigError, describe, flatten, from_flat, load_config, load_params_file, params_yaml, spec
+from vtvl_common.params import (
+    ConfigError,
+    describe,
+    flatten,
+    from_flat,
+    load_config,
+    load_params_file,
+    params_yaml,
+    spec,
+)
 
 
 @dataclass(frozen=True)
@@ -68,7 +77,7 @@ def test_later_file_wins_and_error_names_the_file_holding_the_bad_key(tmp_path):
     cfg = load_config(Outer, [a, b], "node")
     assert cfg.rate_hz == 100.0 and cfg.inner.count == 7
     b.write_text(params_yaml({"node": {"rate_hz": 0.5}}))
-    with pytest.raises(ConfigError, match="b.yaml: rate_hz"):
+    with pytest.raises(ConfigError, match=r"b\.yaml: rate_hz"):
         load_config(Outer, [a, b], "node")
 
 
@@ -92,8 +101,14 @@ def test_wildcard_section_applies_and_other_nodes_are_ignored(tmp_path):
 
 def test_describe_lists_every_leaf_with_unit():
     names = {k: ps.unit for k, _d, ps in describe(Outer)}
-    assert names == {"inner.mass_kg": "kg", "inner.count": "-", "inner.shape": "", "inner.bias": "m/s^2",
-                     "inner.on": "", "rate_hz": "Hz"}
+    assert names == {
+        "inner.mass_kg": "kg",
+        "inner.count": "-",
+        "inner.shape": "",
+        "inner.bias": "m/s^2",
+        "inner.on": "",
+        "rate_hz": "Hz",
+    }
 
 
 def test_cross_field_validation_is_a_config_error():

@@ -107,6 +107,8 @@ def test_pad_until_thrust_exceeds_weight():
     outs = _fly(plant)
     t_lift = next(e.t_s for o in outs for e in o.events if e.name == "liftoff")
     assert sum(e.name == "liftoff" for o in outs for e in o.events) == 1
+    lift = next(e for o in outs for e in o.events if e.name == "liftoff")
+    assert lift.values["thrust_n"] == pytest.approx(lift.values["weight_n"], rel=1e-6)  # located crossing
     for o in outs:
         if o.truth.t_s <= t_lift:
             assert o.truth.on_pad

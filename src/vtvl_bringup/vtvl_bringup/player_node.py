@@ -34,7 +34,7 @@ class PlayerNode(Node):
     """Holds one raw publisher per played topic."""
 
     def __init__(self) -> None:
-        super().__init__("player")
+        super().__init__("vtvl_player")
         self.bag_path = self.declare_parameter("bag_path", "").value
         if not self.bag_path:
             raise ValueError("parameter bag_path is required")
@@ -56,7 +56,7 @@ class PlayerNode(Node):
             depth=depth,
             history=HistoryPolicy.KEEP_LAST,
             reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.VOLATILE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,  # matches the graph's readers (LOCKSTEP_QOS) and volatile ones
         )
         types = dict(info.topics, **{CLOCK_TOPIC: CLOCK_TYPE})
         self._pubs = {t: self.create_publisher(msg_class(types[t]), t, qos) for t in self.topics}

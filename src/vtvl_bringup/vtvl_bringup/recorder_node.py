@@ -33,6 +33,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from vtvl_bringup.bag import BagWriter, cdr_stamp_ns, counts_json, has_leading_stamp, make_qos, normalize_msgtype
 from vtvl_bringup.rosmsg import msg_class
+from vtvl_common.ros.qos import LOCKSTEP_QOS
 
 CLOCK_TOPIC = "/clock"
 _IGNORED_IN_ALL_MODE = {"/rosout", "/parameter_events"}
@@ -42,7 +43,7 @@ class RecorderNode(Node):
     """Subscribes raw to the topics and writes every message to the bag as it arrives."""
 
     def __init__(self) -> None:
-        super().__init__("recorder")
+        super().__init__("vtvl_recorder")
         bag_path = self.declare_parameter("bag_path", "").value or time.strftime("bags/%Y%m%dT%H%M%SZ", time.gmtime())
         topics = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY).value or []
         types = self.declare_parameter("types", Parameter.Type.STRING_ARRAY).value or []
@@ -67,7 +68,7 @@ class RecorderNode(Node):
         self._progress = self.create_publisher(
             msg_class("rosgraph_msgs/msg/Clock"),
             progress_topic,
-            QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST),
+            LOCKSTEP_QOS,  # the sim subscribes with it (transient local: no progress lost to discovery)
         )
         wall = Clock(clock_type=ClockType.STEADY_TIME)  # never sim time: /clock may stall
         self.create_timer(0.1, self._discover, clock=wall)

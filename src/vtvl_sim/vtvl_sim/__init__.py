@@ -1,1 +1,2 @@
-"""6-DOF VTVL model-rocket plant: dynamics, motors, aerodynamics, ISA atmosphere, wind, actuators and sensors; lockstep sim node."""
+"""6-DOF VTVL model-rocket plant (dynamics, motors, aerodynamics, atmosphere, wind, actuators, sensors)
+and the lockstep sim node."""

@@ -135,7 +135,8 @@ def aero_params(airframe: AirframeConfig, base_lift_factor: float | None = None)
     airframe : AirframeConfig
         Body diameter and length, nose length and shape, skin roughness (m).
     base_lift_factor : float, optional
-        Default: ``airframe.tail_first_base_lift_factor``. Fraction of the slender-body lift ``2 S sin(a) cos(a)`` developed by the flat base when it is the
+        Default ``airframe.tail_first_base_lift_factor``. Fraction of the slender-body lift
+        ``2 S sin(a) cos(a)`` developed by the flat base when it is the
         leading face (tail-first flow). 1 = slender-body momentum theory (default), 0 = none (fully
         separated leading edge). It decides the static stability of the tail-first descent
         (docs/aero.md, "Stability").

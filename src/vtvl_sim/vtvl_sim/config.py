@@ -37,7 +37,8 @@ class AirframeConfig:
         "-",
         0.0,
         1.0,
-        "fraction of slender-body lift the flat base develops when leading (tail-first); decides tail-first stability (docs/aero.md)",
+        "fraction of slender-body lift the flat base develops when leading (tail-first); "
+        "decides tail-first stability (docs/aero.md)",
     )
     dry_mass_kg: float = spec(
         0.55, "kg", 0.01, 100.0, "mass of the airframe, avionics, gimbal, wheel and legs, without motors", lo_open=True
@@ -177,7 +178,8 @@ class WindConfig:
         "m/s",
         0.0,
         20.0,
-        "vertical turbulence intensity sigma_w (0: off; MIL-F-8785C light: 0.1 x wind at 20 ft); horizontal intensities follow the low-altitude ratios",
+        "vertical turbulence intensity sigma_w (0: off; MIL-F-8785C light: 0.1 x wind at 20 ft); "
+        "horizontal intensities follow the low-altitude ratios",
     )
     gust_start_s: float = spec(-1.0, "s", -1.0, 1e4, "start of the 1-cosine gust (negative: no gust)")
     gust_duration_s: float = spec(1.0, "s", 0.01, 100.0, "gust duration", lo_open=True)
