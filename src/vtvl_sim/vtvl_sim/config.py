@@ -220,6 +220,10 @@ class VehicleConfig:
         ratio = self.gimbal.sample_s / self.integration.tick_s
         if abs(ratio - round(ratio)) > 1e-9:
             raise ValueError("gimbal.sample_s must be a whole multiple of integration.tick_s")
+        if self.gimbal.delay_s < 0.5 * self.gimbal.sample_s:
+            raise ValueError("gimbal.delay_s below half of gimbal.sample_s would make eq. 21 use a future command")
+        if self.wheel.inertia_kg_m2 >= self.airframe.dry_inertia_axial_kg_m2:
+            raise ValueError("wheel.inertia_kg_m2 must be smaller than airframe.dry_inertia_axial_kg_m2 (it is part of it)")
 
 
 @dataclass(frozen=True)

@@ -58,7 +58,7 @@ class Event:
     t_s: float
     name: str
     message: str
-    values: dict[str, float] = field(default_factory=dict)
+    values: dict[str, float | str] = field(default_factory=dict)
 
 
 class ImuSample(NamedTuple):
@@ -517,6 +517,7 @@ class Plant:
             "omega_rad_s": float(np.linalg.norm(x[dyn.SL_W])),
             "hard": 1.0 if speed > legs.touchdown_speed_limit_m_s else 0.0,
             "tipped": 1.0 if tilt > legs.touchdown_tilt_limit_rad else 0.0,
+            "verdict": word,
         }
         msg = f"touchdown ({word}) at {t:.4f} s: speed {speed:.2f} m/s, tilt {math.degrees(tilt):.1f} deg"
         return Event(t, "touchdown", msg, vals)
