@@ -8,8 +8,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path as _Path
 
-from vtvl_bringup.plot import plot_bag
+sys.path.insert(0, str(_Path(__file__).resolve().parent))
+import _venv
+
+_venv.ensure()
+
+from vtvl_bringup.plot import plot_bag  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

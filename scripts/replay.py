@@ -10,8 +10,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path as _Path
 
-from vtvl_bringup import player_node
+sys.path.insert(0, str(_Path(__file__).resolve().parent))
+import _venv
+
+_venv.ensure()
+
+from vtvl_bringup import player_node  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -93,8 +93,9 @@ def test_lockstep_is_deterministic_with_a_slow_node_and_matches_in_process(tmp_p
     prep = sil.prepare(sil.SilOptions(seed=7, overrides=SHORT))
     res = run_in_process(prep.vehicle, 7, OpenLoopCommander(from_flat(OpenLoopConfig, SWEEP)))
     odo = bagmod.odometry_arrays(s1["bag"])
-    np.testing.assert_array_equal(odo["p"], res.p_n)
-    np.testing.assert_array_equal(odo["q"], res.q_nb)
+    np.testing.assert_array_equal(odo["p_n"], res.p_n)
+    np.testing.assert_array_equal(odo["q_nb"], res.q_nb)
+    np.testing.assert_array_equal(odo["omega_b"], res.omega_b)
     # a different seed really changes the recorded sensors (the comparison above is not vacuous)
     rc3, s3 = _run(tmp_path, "seed8", seed=8, overrides=SHORT, controller="open_loop", open_loop=SWEEP)
     assert rc3 == 0 and _raw(Path(s3["bag"]), "/imu") != _raw(Path(s1["bag"]), "/imu")
@@ -155,7 +156,26 @@ def test_bad_input_is_refused_before_any_process_starts(tmp_path, content, expec
     assert not run_dir.exists()  # nothing was started
 
 
-def test_sigterm_mid_run_leaves_no_process_and_a_readable_bag(tmp_path):
+def test_a_node_that_dies_ends_the_run_and_every_process_is_stopped(tmp_path):
+    rc, s = _run(
+        tmp_path,
+        "crash",
+        overrides={"integration.max_time_s": 20.0},
+        controller="open_loop",
+        open_loop={"exit_after_s": 1.0},
+        lockstep_timeout_s=30.0,
+    )
+    assert rc == 1
+    assert not s["completed"] and "died: open_loop" in s["end_reason"]
+    assert "exit_after_s" in s["logs"]["open_loop"]
+    assert s["process_exit_codes"]["open_loop"] == 1
+    _no_survivors(s)
+    counts = bagmod.message_counts(s["bag"])  # what was recorded before the crash is kept
+    assert counts.get("/clock", 0) >= 50
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_signal_mid_run_leaves_no_process_and_a_readable_bag(tmp_path, sig, code):
     run_dir = tmp_path / "term"
     p = _script(
         "--run-dir",
@@ -176,14 +196,14 @@ def test_sigterm_mid_run_leaves_no_process_and_a_readable_bag(tmp_path):
             time.sleep(0.1)
         else:
             pytest.fail("flight did not start")
-        p.send_signal(signal.SIGTERM)
+        p.send_signal(sig)
         p.communicate(timeout=60)
     finally:
         if p.poll() is None:
             p.kill()
-    assert p.returncode == 143
+    assert p.returncode == code
     s = json.loads((tmp_path / "s.json").read_text())
-    assert not s["completed"] and "SIGTERM" in s["end_reason"]
+    assert not s["completed"] and sig.name in s["end_reason"]
     _no_survivors(s)
     counts = bagmod.message_counts(bag)
     assert counts.get("/clock", 0) > 10 and counts.get("/truth/odom", 0) > 10

@@ -38,6 +38,9 @@ class OpenLoopNode(Node):
         t_s = t_ns * 1e-9
         if 0.0 <= self.cfg.silent_after_s <= t_s:
             return
+        if 0.0 <= self.cfg.exit_after_s <= t_s:
+            self.get_logger().error(f"exit_after_s = {self.cfg.exit_after_s} reached: exiting with status 1")
+            raise SystemExit(1)
         if self.cfg.processing_delay_s > 0.0:
             time.sleep(self.cfg.processing_delay_s)  # deliberate: this node simulates a slow computation
         u, fire = self.core.step(t_s)

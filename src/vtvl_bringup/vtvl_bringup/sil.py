@@ -170,6 +170,7 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
         sim = graph.start("sim", [executable("vtvl_sim"), *ros], expected_exit=True, on_line=bar.feed)
         sim_rc = graph.wait(sim, opts.wall_timeout_s, stop)
     finally:
+        died_early = [(p.name, p.popen.returncode) for p in graph.dead()]  # before stop_all ends the rest
         bar.close()
         codes = graph.stop_all()
         lease.close()
@@ -193,19 +194,11 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     )
     if summary.get("sim_time_s"):  # the sim's own figure covers its loop; this one includes process start-up
         summary["real_time_factor_incl_startup"] = summary["sim_time_s"] / wall
-    dead = [
-        p
-        for p in graph.procs
-        if p.essential
-        and not p.expected_exit
-        and codes.get(p.name) not in (0, None)
-        and p.popen.returncode not in (0, -2, 130)
-    ]
     if stop.is_set():
         rc = 130 if stop_reason and stop_reason[0] == "SIGINT" else 143
         summary.update(completed=False, end_reason=f"interrupted ({stop_reason[0]})")
     elif sim_rc is None:
-        died = [p.name for p in graph.dead()] or [p.name for p in dead]
+        died = [name for name, _ in died_early]
         why = f"node(s) died: {', '.join(died)}" if died else f"wall-clock timeout {opts.wall_timeout_s} s"
         summary.update(completed=False, end_reason=why)
         for p in graph.procs:

@@ -223,7 +223,9 @@ class VehicleConfig:
         if self.gimbal.delay_s < 0.5 * self.gimbal.sample_s:
             raise ValueError("gimbal.delay_s below half of gimbal.sample_s would make eq. 21 use a future command")
         if self.wheel.inertia_kg_m2 >= self.airframe.dry_inertia_axial_kg_m2:
-            raise ValueError("wheel.inertia_kg_m2 must be smaller than airframe.dry_inertia_axial_kg_m2 (it is part of it)")
+            raise ValueError(
+                "wheel.inertia_kg_m2 must be smaller than airframe.dry_inertia_axial_kg_m2 (it is part of it)"
+            )
 
 
 @dataclass(frozen=True)

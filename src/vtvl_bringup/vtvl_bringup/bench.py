@@ -1,0 +1,64 @@
+"""Benchmarks (not tests): real-time factors of the plant in-process and of flights through the graph.
+
+Figures are ratios (sim seconds per wall second); tests never assert on them (CI machines are noisy).
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from vtvl_bringup import paths, sil
+from vtvl_sim.config import VehicleConfig
+from vtvl_sim.plant import Plant
+
+
+def plant_rtf(repeat: int = 5, aero: bool = True) -> dict[str, float]:
+    """The plant alone on one core, ballistic default flight, zero command; numba compile excluded."""
+    cfg = VehicleConfig(aero_enabled=aero)
+
+    def once(seed: int) -> tuple[float, float, int]:
+        plant = Plant.from_config(cfg, paths.config_dir(), seed)
+        zero, n = np.zeros(3), 0
+        t0 = time.perf_counter()
+        while not plant.done:
+            plant.step(zero, False)
+            n += 1
+        return plant.time_s, time.perf_counter() - t0, n
+
+    once(0)  # warm-up: numba compile / cache load
+    runs = [once(i + 1) for i in range(repeat)]
+    rtf = [s / w for s, w, _ in runs]
+    tick_ms = [w / n * 1e3 for _, w, n in runs]
+    return {
+        "sim_s": runs[-1][0],
+        "ticks": runs[-1][2],
+        "rtf_best": max(rtf),
+        "rtf_median": statistics.median(rtf),
+        "tick_ms_median": statistics.median(tick_ms),
+    }
+
+
+def graph_rtf(controller: str = "none", record: bool = True, repeat: int = 3) -> dict[str, float]:
+    """A ballistic flight through the graph (separate processes over DDS)."""
+    loop, total = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeat):
+            rc, s = sil.run(
+                sil.SilOptions(
+                    seed=i, controller=controller, record=record, progress=False, run_dir=Path(tmp) / f"run{i}"
+                )
+            )
+            if rc != 0:
+                raise RuntimeError(f"graph run failed: {sil.format_summary(s)}")
+            loop.append(s["real_time_factor"])
+            total.append(s["real_time_factor_incl_startup"])
+    return {
+        "sim_s": s["sim_time_s"],
+        "rtf_loop_median": statistics.median(loop),
+        "rtf_incl_startup_median": statistics.median(total),
+    }
