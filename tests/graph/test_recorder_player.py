@@ -21,6 +21,7 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 
 from vtvl_bringup import bag as B  # noqa: E402
+from vtvl_common.ros.qos import LOCKSTEP_QOS  # noqa: E402
 
 BIN = Path(sys.executable).parent
 QOS = QoSProfile(depth=5000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
@@ -171,8 +172,9 @@ def test_player_republishes_raw_bytes_in_order(ros, tmp_path):
             w.write("/imu", t_ns, d)
             expected += [("/clock", c), ("/imu", d)]
     got = []
-    node.create_subscription(Clock, "/clock", lambda m: got.append(("/clock", m)), QOS, raw=True)
-    node.create_subscription(Imu, "/imu", lambda m: got.append(("/imu", m)), QOS, raw=True)
+    # transient local, like the graph's readers: the player's history reaches us however slow discovery is
+    node.create_subscription(Clock, "/clock", lambda m: got.append(("/clock", m)), LOCKSTEP_QOS, raw=True)
+    node.create_subscription(Imu, "/imu", lambda m: got.append(("/imu", m)), LOCKSTEP_QOS, raw=True)
     log = open(tmp_path / "player.log", "w")
     cmd = [sys.executable, str(Path(__file__).parents[2] / "scripts" / "replay.py"), str(bag), "--rate", "5",
            "--delay", "3"]  # fmt: skip
