@@ -18,6 +18,7 @@ __all__ = [
     "rotate",
     "rotate_inv",
     "to_rotmat",
+    "rotmat_elements",
     "from_axis_angle",
     "exp_rotvec",
     "log_rotvec",
@@ -55,20 +56,31 @@ def normalize(q: np.ndarray) -> np.ndarray:
     return q / n
 
 
+@njit(cache=True, inline="always")
+def rotmat_elements(w: float, x: float, y: float, z: float) -> tuple:
+    """The nine elements ``(r00, r01, r02, r10, ..., r22)`` of ``R_nb`` for a unit ``q_nb`` — allocation-free,
+    for the plant's inner loop; :func:`to_rotmat` is the array form."""
+    return (
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+        2.0 * (x * y + w * z),
+        1.0 - 2.0 * (x * x + z * z),
+        2.0 * (y * z - w * x),
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
+
+
 @njit(cache=True)
 def to_rotmat(q: np.ndarray) -> np.ndarray:
     """Rotation matrix ``R_nb`` of a unit quaternion ``q_nb`` (``v_n = R_nb @ v_b``)."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
+    e = rotmat_elements(q[0], q[1], q[2], q[3])
     r = np.empty((3, 3))
-    r[0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    r[0, 1] = 2.0 * (x * y - w * z)
-    r[0, 2] = 2.0 * (x * z + w * y)
-    r[1, 0] = 2.0 * (x * y + w * z)
-    r[1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    r[1, 2] = 2.0 * (y * z - w * x)
-    r[2, 0] = 2.0 * (x * z - w * y)
-    r[2, 1] = 2.0 * (y * z + w * x)
-    r[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    r[0, 0], r[0, 1], r[0, 2] = e[0], e[1], e[2]
+    r[1, 0], r[1, 1], r[1, 2] = e[3], e[4], e[5]
+    r[2, 0], r[2, 1], r[2, 2] = e[6], e[7], e[8]
     return r
 
 

@@ -36,6 +36,8 @@ import math
 import numpy as np
 from numba import njit
 
+from vtvl_common.quaternion import rotmat_elements
+
 from .actuators import gimbal_angles, gimbal_force, wheel_torque
 from .aero import aero_forces_moments
 from .atmosphere import isa
@@ -148,15 +150,7 @@ def evaluate(t, x, u, wind_n, on_pad, P, MP, at, af, ac, lt, lf, lc, aero_p, xdo
     uz = wheel_torque(u[U_Z], ws, P[P_WHEEL_MAX_TORQUE], P[P_WHEEL_MAX_SPEED])
 
     qw, qx, qy, qz = x[IX_Q], x[IX_Q + 1], x[IX_Q + 2], x[IX_Q + 3]
-    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-    r01 = 2.0 * (qx * qy - qw * qz)
-    r02 = 2.0 * (qx * qz + qw * qy)
-    r10 = 2.0 * (qx * qy + qw * qz)
-    r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-    r12 = 2.0 * (qy * qz - qw * qx)
-    r20 = 2.0 * (qx * qz - qw * qy)
-    r21 = 2.0 * (qy * qz + qw * qx)
-    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotmat_elements(qw, qx, qy, qz)
     wx, wy, wz = x[IX_W], x[IX_W + 1], x[IX_W + 2]
 
     # body-axis force and moment about the CG (thrust + aero) and the wheel torque

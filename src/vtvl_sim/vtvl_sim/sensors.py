@@ -19,6 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
+from vtvl_common.quaternion import rotmat_elements
 from vtvl_sim.atmosphere import isa_pressure
 from vtvl_sim.config import AtmosphereConfig, BaroConfig, ImuConfig
 
@@ -96,15 +97,7 @@ def _imu_kernel(q_nb, omega_b, specific_force_b, earth_n, gyro_bias_b, accel_bia
     """Eqs. 83 and 85 with saturation. ``cfg4 = [gyro_std, accel_std, gyro_range, accel_range]``."""
     w, x, y, z = q_nb[0], q_nb[1], q_nb[2], q_nb[3]
     # R_bn = R_nb^T applied to the earth rate (n -> b)
-    r00 = 1.0 - 2.0 * (y * y + z * z)
-    r01 = 2.0 * (x * y - w * z)
-    r02 = 2.0 * (x * z + w * y)
-    r10 = 2.0 * (x * y + w * z)
-    r11 = 1.0 - 2.0 * (x * x + z * z)
-    r12 = 2.0 * (y * z - w * x)
-    r20 = 2.0 * (x * z - w * y)
-    r21 = 2.0 * (y * z + w * x)
-    r22 = 1.0 - 2.0 * (x * x + y * y)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotmat_elements(w, x, y, z)
     e0, e1, e2 = earth_n[0], earth_n[1], earth_n[2]
     earth_b0 = r00 * e0 + r10 * e1 + r20 * e2
     earth_b1 = r01 * e0 + r11 * e1 + r21 * e2
