@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
+from vtvl_common.atmosphere import isa
 from vtvl_sim import aero
 from vtvl_sim.aero import aero_forces_moments, aero_params
-from vtvl_sim.atmosphere import isa
 from vtvl_sim.config import VehicleConfig
 from vtvl_sim.motor import load_eng
 

@@ -13,8 +13,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from vtvl_common.earth import EARTH_RATE_RAD_S, earth_rate_n
+from vtvl_common.timing import sample_times
 from vtvl_sim.config import AtmosphereConfig, BaroConfig, ImuConfig
-from vtvl_sim.sensors import EARTH_RATE_RAD_S, BaroModel, ImuModel, earth_rate_n, sample_times
+from vtvl_sim.sensors import BaroModel, ImuModel
 
 G = 9.80665
 ALPHA = 1e-9  # two-sided false-alarm probability of each statistical check

@@ -36,11 +36,11 @@ import math
 import numpy as np
 from numba import njit
 
+from vtvl_common.atmosphere import isa
 from vtvl_common.quaternion import rotmat_elements
 
 from .actuators import gimbal_angles, gimbal_force, wheel_torque
 from .aero import aero_forces_moments
-from .atmosphere import isa
 from .massprops import mass_properties
 from .motor import impulse_at, thrust_at
 

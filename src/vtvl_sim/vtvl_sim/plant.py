@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from vtvl_common.quaternion import tilt_angle
+from vtvl_common.timing import sample_times
 
 from . import dynamics as dyn
 from .actuators import ActuatorTiming
@@ -27,7 +28,7 @@ from .aero import aero_params
 from .config import VehicleConfig
 from .massprops import massprops_params
 from .motor import EngMotor, load_eng
-from .sensors import BaroModel, ImuModel, sample_times
+from .sensors import BaroModel, ImuModel
 from .wind import WindModel
 
 __all__ = ["G0", "Event", "ImuSample", "BaroSample", "Truth", "Actuators", "TickOutput", "Plant"]

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from vtvl_sim.atmosphere import G0_M_S2, isa, isa_pressure
+from vtvl_common.atmosphere import G0_M_S2, isa, isa_pressure
 
 P0 = 101325.0
 T0 = 288.15
