@@ -11,8 +11,11 @@ import pytest
 
 from vtvl_sim import dynamics as dyn
 from vtvl_sim.actuators import ActuatorTiming, gimbal_force, wheel_torque
-from vtvl_sim.config import VehicleConfig
+from vtvl_sim.config import IntegrationConfig, VehicleConfig
 from vtvl_sim.plant import Plant
+
+#: these checks start the motor at t = 0 (no pad hold), as their references do
+IGNITE_AT_ZERO = IntegrationConfig(pad_hold_s=0.0)
 
 LIMIT = math.radians(5.0)
 
@@ -37,7 +40,7 @@ def test_gimbal_timing_matches_eq21_exactly():
 
 def test_gimbal_step_appears_at_eq21_instant_not_before():
     """A step in u_x commanded at t_c = 0.1 s moves the vehicle from t_c + 0.06 s on, not earlier."""
-    cfg = VehicleConfig(aero_enabled=False)
+    cfg = VehicleConfig(aero_enabled=False, integration=IGNITE_AT_ZERO)
     plant = Plant.from_config(cfg, _config_dir(), seed=0, gravity_m_s2=0.0)
     plant.set_state([0, 0, 50.0], [0, 0, 0])
     k_c = 5
@@ -92,7 +95,7 @@ def test_no_thrust_no_moment():
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
 def test_positive_command_gives_positive_angular_acceleration(axis):
-    cfg = VehicleConfig(aero_enabled=False)
+    cfg = VehicleConfig(aero_enabled=False, integration=IGNITE_AT_ZERO)
     plant = Plant.from_config(cfg, _config_dir(), seed=0)
     plant.set_state([0, 0, 50.0], [0, 0, 0])
     x = plant.state
@@ -127,7 +130,7 @@ def test_wheel_torque_limits():
 
 def test_wheel_delay_and_speed_on_pad():
     """On the pad (body held) the wheel obeys J dOmega/dt = -u_z from t_c + delay on; speed saturates."""
-    cfg = VehicleConfig(aero_enabled=False)
+    cfg = VehicleConfig(aero_enabled=False, integration=IGNITE_AT_ZERO)
     cfg = replace(cfg, integration=replace(cfg.integration, pad_hold_s=100.0, max_time_s=200.0))
     plant = Plant.from_config(cfg, _config_dir(), seed=0)
     j = cfg.wheel.inertia_kg_m2

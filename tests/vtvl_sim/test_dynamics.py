@@ -10,13 +10,16 @@ import pytest
 
 from vtvl_common.quaternion import from_axis_angle, to_rotmat
 from vtvl_sim import dynamics as dyn
-from vtvl_sim.config import VehicleConfig
+from vtvl_sim.config import IntegrationConfig, VehicleConfig
 from vtvl_sim.massprops import mass_properties, massprops_params
 from vtvl_sim.plant import G0, Plant
 
+#: these checks start the motor at t = 0 (no pad hold), as their references do
+IGNITE_AT_ZERO = IntegrationConfig(pad_hold_s=0.0)
+
 
 def _vacuum_cfg(**integ) -> VehicleConfig:
-    cfg = VehicleConfig(aero_enabled=False)
+    cfg = VehicleConfig(aero_enabled=False, integration=IGNITE_AT_ZERO)
     return replace(cfg, integration=replace(cfg.integration, **integ))
 
 

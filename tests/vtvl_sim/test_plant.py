@@ -9,8 +9,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from vtvl_sim.config import VehicleConfig
+from vtvl_sim.config import IntegrationConfig, VehicleConfig
 from vtvl_sim.plant import G0, Plant
+
+#: these checks start the motor at t = 0 (no pad hold), as their references do
+IGNITE_AT_ZERO = IntegrationConfig(pad_hold_s=0.0)
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "src" / "vtvl_bringup" / "config"
 ENG = CONFIG_DIR / "motors" / "Estes_F15.eng"
@@ -29,7 +32,7 @@ def _read_eng(path: Path):
 
 
 def _vacuum_cfg(landing: bool = False, **integ) -> VehicleConfig:
-    cfg = VehicleConfig(aero_enabled=False)
+    cfg = VehicleConfig(aero_enabled=False, integration=IGNITE_AT_ZERO)
     return replace(
         cfg,
         landing_motor=replace(cfg.landing_motor, enabled=landing),

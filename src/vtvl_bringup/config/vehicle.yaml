@@ -49,6 +49,14 @@ vtvl_sim:
     baro:
       rate_hz: 50.0                                  # [Hz] [1, 1000]: barometer sample rate
       noise_std_pa: 2.0                              # [Pa] [0, 1000]: white noise standard deviation per sample
+    gnss:
+      enabled: false                                 # [-]: carry a GNSS receiver (/gnss/fix, /gnss/vel)
+      rate_hz: 10.0                                  # [Hz] [0.1, 100]: fix rate
+      latency_s: 0.1                                 # [s] [0, 2]: delay from the measurement instant to publication
+      horizontal_std_m: 1.5                          # [m] [0, 100]: horizontal position white noise std per axis
+      vertical_std_m: 3.0                            # [m] [0, 100]: vertical position white noise std
+      velocity_std_m_s: 0.1                          # [m/s] [0, 10]: velocity white noise std per axis
+      pad_longitude_rad: 0.0                         # [rad] [-3.14159, 3.14159]: pad longitude (the fix is reported in WGS-84)
     atmosphere:
       pad_altitude_m: 0.0                            # [m] [-400, 5000]: geopotential altitude of the pad above sea level
       sea_level_pressure_pa: 101325.0                # [Pa] [80000, 110000]: ISA sea-level pressure
@@ -68,5 +76,5 @@ vtvl_sim:
       tick_s: 0.02                                   # [s] [0.001, 0.1]: lockstep tick Tc (DESIGN.md §6)
       physics_dt_s: 0.002                            # [s] [1e-05, 0.002]: maximum RK4 step (>= 500 Hz)
       max_time_s: 60.0                               # [s] [0.1, 3600]: flight ends at this sim time if it has not touched down
-      pad_hold_s: 0.0                                # [s] [0, 600]: time on the pad before the ascent motor ignites
+      pad_hold_s: 2.0                                # [s] [0, 600]: time on the pad before the ascent motor ignites (navigation aligns meanwhile)
     aero_enabled: true                               # [-]: aerodynamic forces and moments on (off: vacuum, for analytic checks)

@@ -151,6 +151,19 @@ class BaroConfig:
 
 
 @dataclass(frozen=True)
+class GnssConfig:
+    """Optional GNSS receiver: position and velocity fixes (off by default; the paper's future work)."""
+
+    enabled: bool = spec(False, "", doc="carry a GNSS receiver (/gnss/fix, /gnss/vel)")
+    rate_hz: float = spec(10.0, "Hz", 0.1, 100.0, "fix rate")
+    latency_s: float = spec(0.1, "s", 0.0, 2.0, "delay from the measurement instant to publication")
+    horizontal_std_m: float = spec(1.5, "m", 0.0, 100.0, "horizontal position white noise std per axis")
+    vertical_std_m: float = spec(3.0, "m", 0.0, 100.0, "vertical position white noise std")
+    velocity_std_m_s: float = spec(0.1, "m/s", 0.0, 10.0, "velocity white noise std per axis")
+    pad_longitude_rad: float = spec(0.0, "rad", -math.pi, math.pi, "pad longitude (the fix is reported in WGS-84)")
+
+
+@dataclass(frozen=True)
 class AtmosphereConfig:
     """ISA troposphere at the pad."""
 
@@ -193,7 +206,9 @@ class IntegrationConfig:
     tick_s: float = spec(0.02, "s", 0.001, 0.1, "lockstep tick Tc (DESIGN.md §6)")
     physics_dt_s: float = spec(0.002, "s", 1e-5, 0.002, "maximum RK4 step (>= 500 Hz)")
     max_time_s: float = spec(60.0, "s", 0.1, 3600.0, "flight ends at this sim time if it has not touched down")
-    pad_hold_s: float = spec(0.0, "s", 0.0, 600.0, "time on the pad before the ascent motor ignites")
+    pad_hold_s: float = spec(
+        2.0, "s", 0.0, 600.0, "time on the pad before the ascent motor ignites (navigation aligns meanwhile)"
+    )
 
 
 @dataclass(frozen=True)
@@ -208,6 +223,7 @@ class VehicleConfig:
     legs: LegsConfig = field(default_factory=LegsConfig)
     imu: ImuConfig = field(default_factory=ImuConfig)
     baro: BaroConfig = field(default_factory=BaroConfig)
+    gnss: GnssConfig = field(default_factory=GnssConfig)
     atmosphere: AtmosphereConfig = field(default_factory=AtmosphereConfig)
     wind: WindConfig = field(default_factory=WindConfig)
     integration: IntegrationConfig = field(default_factory=IntegrationConfig)
