@@ -23,8 +23,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from vtvl_sim import aero  # noqa: E402
 from vtvl_common.atmosphere import isa  # noqa: E402
+from vtvl_sim import aero  # noqa: E402
 from vtvl_sim.config import VehicleConfig  # noqa: E402
 from vtvl_sim.massprops import mass_properties, massprops_params  # noqa: E402
 from vtvl_sim.motor import load_eng  # noqa: E402

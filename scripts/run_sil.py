@@ -59,6 +59,21 @@ def main(argv: list[str] | None = None) -> int:
         help="controller node: none (open loop, zero command) or open_loop (a command profile node)",
     )
     ap.add_argument(
+        "--nav",
+        default="none",
+        choices=sil.NAVS,
+        help="navigation node: none, truth (pass-through of /truth/odom), riekf (paper 6.4), ekf (6.3)",
+    )
+    ap.add_argument(
+        "--nav-set",
+        type=_kv,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="navigation parameter, e.g. baro.noise_std_pa=3.0 (default: matched to the vehicle's sensors)",
+    )
+    ap.add_argument("--gnss", action="store_true", help="carry a GNSS receiver (vehicle gnss.enabled) and use it")
+    ap.add_argument(
         "--open-loop",
         type=_kv,
         action="append",
@@ -89,6 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     overrides = dict(a.set)
     if a.wind_speed is not None:
         overrides["wind.speed_m_s"] = a.wind_speed
+    if a.gnss:
+        overrides["gnss.enabled"] = True
     if a.max_time is not None:
         overrides["integration.max_time_s"] = a.max_time
     opts = sil.SilOptions(
@@ -96,6 +113,8 @@ def main(argv: list[str] | None = None) -> int:
         config_files=a.config,
         overrides=overrides,
         controller=a.controller,
+        nav=a.nav,
+        nav_overrides=dict(a.nav_set),
         open_loop=dict(a.open_loop),
         bag=a.bag,
         record=not a.no_bag,

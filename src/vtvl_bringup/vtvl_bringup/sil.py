@@ -17,6 +17,7 @@ from typing import Any
 
 from vtvl_bringup import paths
 from vtvl_bringup.launcher import DomainLease, Graph, executable
+from vtvl_bringup.nav_tuning import nav_config
 from vtvl_bringup.open_loop import OpenLoopConfig
 from vtvl_common.params import ConfigError, flatten, from_flat, load_params_file, params_yaml
 from vtvl_sim.config import SimRunConfig, VehicleConfig
@@ -24,6 +25,8 @@ from vtvl_sim.motor import EngError, load_eng
 
 EXIT_OK, EXIT_FAIL, EXIT_CONFIG, EXIT_GRAPH, EXIT_ABORT = 0, 1, 2, 3, 4
 CONTROLLERS = ("none", "open_loop")
+NAVS = ("none", "truth", "riekf", "ekf")
+NAV_EXECUTABLES = {"truth": "vtvl_nav_truth", "riekf": "vtvl_nav_riekf", "ekf": "vtvl_nav_ekf"}
 #: every topic the recorder takes (DESIGN.md §5)
 RECORDED_TOPICS = {
     "/clock": "rosgraph_msgs/msg/Clock",
@@ -35,6 +38,9 @@ RECORDED_TOPICS = {
     "/control/cmd": "geometry_msgs/msg/Vector3Stamped",
     "/guidance/motor": "sensor_msgs/msg/JointState",
 }
+GNSS_TOPICS = {"/gnss/fix": "sensor_msgs/msg/NavSatFix", "/gnss/vel": "geometry_msgs/msg/TwistWithCovarianceStamped"}
+NAV_TOPICS = {"/nav/odom": "nav_msgs/msg/Odometry"}
+FILTER_TOPICS = {"/nav/imu_bias": "sensor_msgs/msg/Imu", "/nav/status": "diagnostic_msgs/msg/DiagnosticArray"}
 SIM_TOPICS = ("/clock", "/imu", "/baro", "/truth/odom", "/truth/actuators", "/vehicle/events")
 
 
@@ -46,6 +52,8 @@ class SilOptions:
     config_files: list[Path] = field(default_factory=list)
     overrides: dict[str, Any] = field(default_factory=dict)
     controller: str = "none"
+    nav: str = "none"
+    nav_overrides: dict[str, Any] = field(default_factory=dict)
     open_loop: dict[str, Any] = field(default_factory=dict)
     bag: Path | None = None
     record: bool = True
@@ -72,6 +80,8 @@ def prepare(opts: SilOptions) -> Prepared:
     """Validate everything a run needs; raises ConfigError / EngError before any process starts."""
     if opts.controller not in CONTROLLERS:
         raise ConfigError("--controller", "", f"unknown controller {opts.controller!r}; choose from {CONTROLLERS}")
+    if opts.nav not in NAVS:
+        raise ConfigError("--nav", "", f"unknown navigation {opts.nav!r}; choose from {NAVS}")
     sources = [paths.default_vehicle_config(), *opts.config_files]
     flat: dict[str, Any] = {}
     origin: dict[str, Path] = {}
@@ -104,9 +114,14 @@ def prepare(opts: SilOptions) -> Prepared:
         start_timeout_s=opts.start_timeout_s,
         realtime=opts.realtime,
     )
-    return Prepared(
-        vehicle, sources, {"vtvl_sim": flatten(vehicle), "run": flatten(run), "vtvl_open_loop": flatten(ol)}
-    )
+    nav = nav_config(vehicle, opts.nav_overrides)
+    params = {
+        "vtvl_sim": flatten(vehicle),
+        "run": flatten(run),
+        "vtvl_open_loop": flatten(ol),
+        "vtvl_nav": flatten(nav),
+    }
+    return Prepared(vehicle, sources, params)
 
 
 def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
@@ -121,10 +136,23 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     bag = Path(opts.bag).resolve() if opts.bag else run_dir / "bag"
     summary_path = run_dir / "sim_summary.json"
     with_ctrl = opts.controller != "none"
-    inputs = ["/control/cmd", "/guidance/motor"] if with_ctrl else []
-    # who must be matched before tick 0: the recorder on every sim topic, the controller on /clock
-    want = {t: int(opts.record) for t in SIM_TOPICS}
+    with_nav = opts.nav != "none"
+    inputs = (["/control/cmd", "/guidance/motor"] if with_ctrl else []) + (["/nav/odom"] if with_nav else [])
+    # who must be matched before tick 0: the recorder on every sim topic, the controller and nav on theirs
+    sim_topics = list(SIM_TOPICS) + (list(GNSS_TOPICS) if prep.vehicle.gnss.enabled else [])
+    want = {t: int(opts.record) for t in sim_topics}
     want["/clock"] += int(with_ctrl)
+    if opts.nav == "truth":
+        want["/truth/odom"] += 1
+    elif with_nav:
+        nav_inputs = ["/clock", "/imu", "/baro", "/vehicle/events"]
+        nav_inputs += list(GNSS_TOPICS) if prep.params["vtvl_nav"]["gnss.enabled"] else []
+        for t in nav_inputs:
+            want[t] = want.get(t, 0) + 1
+    recorded = dict(RECORDED_TOPICS)
+    recorded.update(GNSS_TOPICS if prep.vehicle.gnss.enabled else {})
+    recorded.update(NAV_TOPICS if with_nav else {})
+    recorded.update(FILTER_TOPICS if opts.nav in ("riekf", "ekf") else {})
     run_params = dict(prep.params["run"])
     run_params.update(
         {
@@ -139,11 +167,8 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     nodes = {
         "vtvl_sim": sim_params,
         "vtvl_open_loop": prep.params["vtvl_open_loop"],
-        "vtvl_recorder": {
-            "bag_path": str(bag),
-            "topics": list(RECORDED_TOPICS),
-            "types": list(RECORDED_TOPICS.values()),
-        },
+        "vtvl_nav": prep.params["vtvl_nav"],
+        "vtvl_recorder": {"bag_path": str(bag), "topics": list(recorded), "types": list(recorded.values())},
     }
     params_file = run_dir / "params.yaml"
     params_file.write_text(params_yaml(nodes))
@@ -165,6 +190,8 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
         ros = ["--ros-args", "--params-file", str(params_file), "--log-level", "warn"]
         if opts.record:
             graph.start("recorder", [executable("vtvl_recorder"), *ros], stop_order=2)
+        if with_nav:
+            graph.start(f"nav_{opts.nav}", [executable(NAV_EXECUTABLES[opts.nav]), *ros], stop_order=1)
         if with_ctrl:
             graph.start(opts.controller, [executable("vtvl_open_loop"), *ros], stop_order=1)
         sim = graph.start("sim", [executable("vtvl_sim"), *ros], expected_exit=True, on_line=bar.feed)

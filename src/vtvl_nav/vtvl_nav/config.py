@@ -60,6 +60,7 @@ class NavSiteConfig:
     sea_level_pressure_pa: float = spec(101325.0, "Pa", 80000.0, 110000.0, "ISA sea-level pressure assumed by eq. 86")
     sea_level_temperature_k: float = spec(288.15, "K", 200.0, 330.0, "ISA sea-level temperature")
     latitude_rad: float = spec(52.0 * DEG, "rad", -math.pi / 2, math.pi / 2, "pad latitude (earth-rate compensation)")
+    pad_longitude_rad: float = spec(0.0, "rad", -math.pi, math.pi, "pad longitude (GNSS fixes are geodetic)")
     pad_heading_rad: float = spec(0.0, "rad", -math.pi, math.pi, "known yaw on the pad (unobservable from accel)")
 
 

@@ -21,6 +21,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from vtvl_common.geodesy import enu_to_geodetic
 from vtvl_common.lockstep import Barrier
 from vtvl_common.params import ConfigError
 from vtvl_common.ros import conversions as cv
@@ -30,7 +31,7 @@ from vtvl_sim.config import SimRunConfig, VehicleConfig
 from vtvl_sim.plant import Plant
 from vtvl_sim.summary import FlightSummary
 
-CMD, MOTOR = "/control/cmd", "/guidance/motor"
+CMD, MOTOR, NAV = "/control/cmd", "/guidance/motor", "/nav/odom"
 EXIT_CONFIG, EXIT_GRAPH, EXIT_ABORT = 2, 3, 4
 
 
@@ -50,15 +51,22 @@ class SimNode(Node):
             "act": self.create_publisher(JointState, "/truth/actuators", q),
             "events": self.create_publisher(cv.DiagnosticArray, "/vehicle/events", q),
         }
+        if self.cfg.gnss.enabled:
+            self.pub["gnss_fix"] = self.create_publisher(cv.NavSatFix, "/gnss/fix", q)
+            self.pub["gnss_vel"] = self.create_publisher(cv.TwistWithCovarianceStamped, "/gnss/vel", q)
+            g = self.cfg.gnss
+            self.gnss_pos_cov = np.diag([g.horizontal_std_m**2, g.horizontal_std_m**2, g.vertical_std_m**2])
+            self.gnss_vel_cov = np.eye(3) * g.velocity_std_m_s**2
         self.counts = {p.topic_name: 0 for p in self.pub.values()}
         inputs = [t.strip() for t in self.run_cfg.lockstep_inputs.split(",") if t.strip()]
-        unknown = [t for t in inputs if t not in (CMD, MOTOR)]
+        unknown = [t for t in inputs if t not in (CMD, MOTOR, NAV)]
         if unknown:
             raise ConfigError("run.lockstep_inputs", "run.lockstep_inputs", f"unknown lockstep input(s) {unknown}")
         self.barrier = Barrier(inputs)
         self.subs = [
             self.create_subscription(Vector3Stamped, CMD, lambda m: self._offer(CMD, m, cv.cmd_array(m)), q),
             self.create_subscription(JointState, MOTOR, lambda m: self._offer(MOTOR, m, cv.motor_fire(m)), q),
+            self.create_subscription(cv.Odometry, NAV, lambda m: self._offer(NAV, m, True), q),
         ]
         self.recorder_t_ns = -1
         self.create_subscription(Clock, "/recorder/progress", self._on_progress, q)
@@ -97,6 +105,12 @@ class SimNode(Node):
             self._publish("imu", cv.imu_msg(cv.ns_from_s(t), gyro, accel, self.gyro_var, self.accel_var))
         for t, p in out.baro:
             self._publish("baro", cv.baro_msg(cv.ns_from_s(t), p, self.baro_var))
+        for fix in getattr(out, "gnss", ()):
+            t_fix = cv.ns_from_s(fix.t_s)
+            a = self.cfg.atmosphere
+            lat, lon, alt = enu_to_geodetic(fix.p_n, a.latitude_rad, self.cfg.gnss.pad_longitude_rad, a.pad_altitude_m)
+            self._publish("gnss_fix", cv.gnss_fix_msg(t_fix, lat, lon, alt, self.gnss_pos_cov))
+            self._publish("gnss_vel", cv.gnss_vel_msg(t_fix, fix.v_n, self.gnss_vel_cov))
         tr, act = out.truth, out.actuators
         self._publish("odom", cv.odom_msg(t_ns, tr.p_n, tr.v_n, tr.q_nb, tr.omega_b))
         self._publish(
@@ -178,6 +192,8 @@ class SimNode(Node):
                     flush=True,
                 )
             if out.done:
+                # the graph answers the final tick too (e.g. the last /nav/odom), then we stop
+                self._spin_until(lambda t=t_ns: self.barrier.ready(t), rc.lockstep_timeout_s)
                 break
             cmd, fire, ok = self._inputs(t_ns, fire)
             if not ok:

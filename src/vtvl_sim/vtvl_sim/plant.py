@@ -2,17 +2,24 @@
 
 ``Plant.step(cmd_moment_b, fire_landing)`` advances ``t_k -> t_k+1`` with one numba call
 (:func:`.dynamics.integrate_tick`) that integrates every RK4 sub-step of the tick; the sub-steps end
-exactly on the tick's breakpoints (IMU/baro sample instants, actuator switch instants, motor ignition
+exactly on the tick's breakpoints (IMU/baro/GNSS sample instants, actuator switch instants, motor ignition
 and burnout), so the sensors see the true state and specific force of their own instants. Liftoff,
 apogee and touchdown are located inside the step. See docs/physics.md.
 
-ROS-free. Randomness: ``np.random.SeedSequence(seed).spawn(3)`` -> one generator each for IMU, baro and
-wind, so the models are independent and a run is reproducible from its seed.
+GNSS fixes are measured at their grid instants and published ``gnss.latency_s`` later: the plant keeps the
+measured fixes in a queue and delivers, in each tick's output, those whose publication instant falls in
+``(t_k, t_k+1]`` (docs/sensors.md).
+
+ROS-free. Randomness: ``np.random.SeedSequence(seed).spawn(4)`` -> one generator each for IMU, baro, wind
+and GNSS, so the models are independent and a run is reproducible from its seed. ``spawn(4)[:3]`` equals
+``spawn(3)`` (children are numbered by their spawn key), so the GNSS generator, always spawned whether the
+receiver is enabled or not, leaves the IMU, baro and wind streams of a seed as they were.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -28,10 +35,10 @@ from .aero import aero_params
 from .config import VehicleConfig
 from .massprops import massprops_params
 from .motor import EngMotor, load_eng
-from .sensors import BaroModel, ImuModel
+from .sensors import BaroModel, GnssModel, ImuModel
 from .wind import WindModel
 
-__all__ = ["G0", "Event", "ImuSample", "BaroSample", "Truth", "Actuators", "TickOutput", "Plant"]
+__all__ = ["G0", "Event", "ImuSample", "BaroSample", "GnssSample", "Truth", "Actuators", "TickOutput", "Plant"]
 
 #: standard gravity, m/s^2 (DESIGN.md §4)
 G0 = 9.80665
@@ -75,6 +82,20 @@ class BaroSample(NamedTuple):
 
     t_s: float
     pressure_pa: float
+
+
+class GnssSample(NamedTuple):
+    """One GNSS fix: measurement instant s, publication instant s, position m (n, ENU), velocity m/s (n).
+
+    ``publish_t_s = t_s + gnss.latency_s``; the fix is delivered in the output of the tick whose window
+    ``(t_k, t_k+1]`` contains ``publish_t_s``. Position and velocity are those of the centre of mass at
+    ``t_s`` plus the receiver noise.
+    """
+
+    t_s: float
+    publish_t_s: float
+    p_n: np.ndarray
+    v_n: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -125,7 +146,9 @@ class TickOutput:
 
     ``t_s`` is the tick end ``t_k+1`` (the sim clock); ``truth.t_s`` equals it except on the final tick of
     a flight that ended by touchdown, where truth is the state at the touchdown instant. ``imu`` and
-    ``baro`` hold the samples stamped in ``(t_k, t_k+1]`` (up to touchdown).
+    ``baro`` hold the samples stamped in ``(t_k, t_k+1]`` (up to touchdown). ``gnss`` holds the fixes
+    *published* in ``(t_k, t_k+1]`` (measured ``gnss.latency_s`` earlier, up to touchdown; empty when the
+    receiver is disabled).
     """
 
     t_s: float
@@ -135,6 +158,7 @@ class TickOutput:
     actuators: Actuators
     events: list[Event]
     done: bool
+    gnss: list[GnssSample] = field(default_factory=list)
 
 
 def _curve(motor: EngMotor | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -160,7 +184,7 @@ class Plant:
     landing : EngMotor or None
         Landing motor, or ``None`` if not carried.
     seed : int
-        Seed of the IMU, baro and wind random generators.
+        Seed of the IMU, baro, wind and GNSS random generators.
     gravity_m_s2 : float
         Gravity; only tests change it (e.g. 0 for torque-free motion). Not a vehicle parameter.
     """
@@ -184,10 +208,15 @@ class Plant:
             raise ValueError(
                 "wheel.inertia_kg_m2 must be smaller than airframe.dry_inertia_axial_kg_m2 (it is part of it)"
             )
-        ss_imu, ss_baro, ss_wind = np.random.SeedSequence(seed).spawn(3)
+        # spawn(4)[:3] == spawn(3): the GNSS child (always spawned) leaves the IMU/baro/wind streams unchanged
+        ss_imu, ss_baro, ss_wind, ss_gnss = np.random.SeedSequence(seed).spawn(4)
         self.imu_model = ImuModel(cfg.imu, cfg.atmosphere.latitude_rad, np.random.default_rng(ss_imu))
         self.baro_model = BaroModel(cfg.baro, cfg.atmosphere, np.random.default_rng(ss_baro))
         self.wind_model = WindModel(cfg.wind, np.random.default_rng(ss_wind), self.tick_s)
+        self.gnss_model: GnssModel | None = (
+            GnssModel(cfg.gnss, np.random.default_rng(ss_gnss)) if cfg.gnss.enabled else None
+        )
+        self._gnss_queue: deque[GnssSample] = deque()  # measured, not yet published (publication order)
         self.timing = ActuatorTiming(self.tick_s, cfg.gimbal.delay_s, cfg.gimbal.sample_s, cfg.wheel.delay_s)
 
         P = np.zeros(dyn.P_SIZE)
@@ -301,6 +330,15 @@ class Plant:
         return self._done
 
     @property
+    def gnss_undelivered(self) -> list[GnssSample]:
+        """GNSS fixes measured but not yet published (still within their latency), oldest first.
+
+        When the flight ends, the fixes left here are never delivered (their publication instant is past the
+        last tick), as a real receiver's fixes in flight when the recording stops.
+        """
+        return list(self._gnss_queue)
+
+    @property
     def state(self) -> np.ndarray:
         """Copy of the raw state vector (layout :mod:`.dynamics`)."""
         return self._x.copy()
@@ -363,7 +401,8 @@ class Plant:
         # breakpoints in (t0, t1]
         imu_t = sample_times(t0, t1, self.cfg.imu.rate_hz)
         baro_t = sample_times(t0, t1, self.cfg.baro.rate_hz)
-        cand = [t1, *imu_t.tolist(), *baro_t.tolist(), *self.timing.switch_times(k)]
+        gnss_t = self.gnss_model.measurement_times(t0, t1) if self.gnss_model is not None else np.empty(0)
+        cand = [t1, *imu_t.tolist(), *baro_t.tolist(), *gnss_t.tolist(), *self.timing.switch_times(k)]
         for tp, _name in self._pending:
             if t0 + _TIME_EPS < tp < t1 - _TIME_EPS:
                 cand.append(tp)
@@ -435,6 +474,19 @@ class Plant:
             if i >= n_done or (touchdown and i == n_done - 1):
                 break
             baro.append(BaroSample(float(ts), float(self.baro_model.sample(float(X_out[i, dyn.IX_P + 2])))))
+        gnss: list[GnssSample] = []
+        if self.gnss_model is not None:
+            gm = self.gnss_model
+            for ts in gnss_t:
+                i = int(np.searchsorted(t_bp, ts - _TIME_EPS)) - 1
+                if i >= n_done or (touchdown and i == n_done - 1):
+                    break  # measured after touchdown: dropped
+                pm, vm = gm.sample(X_out[i, dyn.SL_P], X_out[i, dyn.SL_V])
+                self._gnss_queue.append(GnssSample(float(ts), gm.publish_time(ts), pm, vm))
+            # publication instants increase with the measurement instants (constant latency): pop from the left
+            q = self._gnss_queue
+            while q and q[0].publish_t_s <= t1 + _TIME_EPS:
+                gnss.append(q.popleft())
 
         # events
         if not math.isnan(ev[dyn.EV_LIFTOFF_T]):
@@ -485,6 +537,7 @@ class Plant:
             self._actuators(t_last, self._x, self._diag),
             events,
             self._done,
+            gnss,
         )
 
     # ------------------------------------------------------------------ helpers

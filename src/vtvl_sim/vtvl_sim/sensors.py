@@ -1,4 +1,4 @@
-"""Sensor models of the plant: gyroscope, accelerometer (IMU) and barometer, paper §6.3 eqs. 82-86.
+"""Sensor models of the plant: gyroscope, accelerometer (IMU), barometer (paper §6.3 eqs. 82-86) and GNSS.
 
 All randomness comes from the :class:`numpy.random.Generator` handed to each model (the plant spawns one
 per model from the run seed). Draws happen in a fixed order, so identical seeds give identical samples:
@@ -6,7 +6,8 @@ per model from the run seed). Draws happen in a fixed order, so identical seeds 
 * :class:`ImuModel` construction: 3 gyro turn-on bias normals, then 3 accelerometer turn-on bias normals
   (always drawn, even when the turn-on standard deviation is 0, so the noise stream does not depend on it);
 * each :meth:`ImuModel.sample`: 6 normals, gyro x, y, z then accelerometer x, y, z;
-* each :meth:`BaroModel.sample`: 1 normal.
+* each :meth:`BaroModel.sample`: 1 normal;
+* each :meth:`GnssModel.sample`: 6 normals, position east, north, up then velocity east, north, up.
 
 Sample instants come from :func:`sample_times`, which works on the integer grid ``k / rate`` so that
 consecutive lockstep ticks partition the grid exactly (no drift, no sample lost or duplicated).
@@ -20,9 +21,10 @@ from numba import njit
 from vtvl_common.atmosphere import isa_pressure
 from vtvl_common.earth import earth_rate_n
 from vtvl_common.quaternion import rotmat_elements
-from vtvl_sim.config import AtmosphereConfig, BaroConfig, ImuConfig
+from vtvl_common.timing import sample_times
+from vtvl_sim.config import AtmosphereConfig, BaroConfig, GnssConfig, ImuConfig
 
-__all__ = ["ImuModel", "BaroModel"]
+__all__ = ["ImuModel", "BaroModel", "GnssModel"]
 
 
 @njit(cache=True)
@@ -168,3 +170,66 @@ class BaroModel:
         """
         noise = self._rng.standard_normal()
         return self.true_pressure(z_m) + self._std * noise
+
+
+class GnssModel:
+    """GNSS receiver: position and velocity fixes of the centre of mass in n (ENU) with white noise.
+
+    ``p_m = p + n_p``, ``n_p ~ N(0, diag(σ_h², σ_h², σ_v²))``; ``v_m = v + n_v``, ``n_v ~ N(0, σ_vel² I)``.
+    Not in the paper (its future work). Fixes are measured on the grid ``k / rate_hz`` and published
+    ``latency_s`` later; the plant evaluates the truth at the measurement instant (a breakpoint) and holds
+    the fix until its publication tick (see :mod:`.plant`). The antenna sits at the centre of mass.
+
+    Parameters
+    ----------
+    cfg : GnssConfig
+        Rate, latency and noise standard deviations.
+    rng : np.random.Generator
+        This model's own generator (6 normals per fix: position e, n, u then velocity e, n, u).
+    """
+
+    def __init__(self, cfg: GnssConfig, rng: np.random.Generator):
+        self.cfg = cfg
+        self._rng = rng
+        h, v, w = float(cfg.horizontal_std_m), float(cfg.vertical_std_m), float(cfg.velocity_std_m_s)
+        self._std6 = np.array([h, h, v, w, w, w])
+
+    @property
+    def position_cov_n(self) -> np.ndarray:
+        """Position noise covariance, m², ENU (3x3 diagonal)."""
+        return np.diag(self._std6[:3] ** 2)
+
+    @property
+    def velocity_cov_n(self) -> np.ndarray:
+        """Velocity noise covariance, m²/s², ENU (3x3 diagonal)."""
+        return np.diag(self._std6[3:] ** 2)
+
+    def measurement_times(self, t0_s: float, t1_s: float) -> np.ndarray:
+        """Measurement instants in ``(t0, t1]``, s (the grid ``k / rate_hz``, :func:`sample_times`)."""
+        return sample_times(t0_s, t1_s, self.cfg.rate_hz)
+
+    def publish_time(self, t_meas_s: float) -> float:
+        """Publication instant of the fix measured at ``t_meas_s``: ``t_meas + latency_s``, s."""
+        return float(t_meas_s) + float(self.cfg.latency_s)
+
+    def sample(self, p_n: np.ndarray, v_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One fix at the true state of its measurement instant.
+
+        Parameters
+        ----------
+        p_n : np.ndarray, shape (3,)
+            True position of the centre of mass, m, n (ENU at the pad).
+        v_n : np.ndarray, shape (3,)
+            True velocity, m/s, n.
+
+        Returns
+        -------
+        p_meas_n : np.ndarray, shape (3,)
+            Measured position, m, n.
+        v_meas_n : np.ndarray, shape (3,)
+            Measured velocity, m/s, n.
+        """
+        noise = self._rng.standard_normal(6) * self._std6
+        p = np.asarray(p_n, dtype=np.float64) + noise[:3]
+        v = np.asarray(v_n, dtype=np.float64) + noise[3:]
+        return p, v

@@ -12,10 +12,10 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Vector3Stamped
+from geometry_msgs.msg import TwistWithCovarianceStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, Imu, JointState
+from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix, NavSatStatus
 
 from vtvl_common.quaternion import to_rotmat
 
@@ -197,3 +197,78 @@ def motor_fire(m: JointState) -> bool:
         if name == LANDING_MOTOR_JOINT:
             return bool(pos >= 0.5)
     return False
+
+
+# -- GNSS (/gnss/fix, /gnss/vel) ---------------------------------------------------------------------------
+def gnss_fix_msg(t_ns: int, lat_rad: float, lon_rad: float, alt_m: float, cov_enu_m2: np.ndarray) -> NavSatFix:
+    """/gnss/fix: WGS-84 latitude/longitude (deg) and ellipsoidal altitude (m) of the antenna (= CG here),
+    stamped at the measurement instant; ``position_covariance`` in ENU, m^2 (as NavSatFix defines it)."""
+    m = NavSatFix()
+    m.header.stamp = stamp(t_ns)
+    m.header.frame_id = BODY_FRAME
+    m.status.status = NavSatStatus.STATUS_FIX
+    m.status.service = NavSatStatus.SERVICE_GPS
+    m.latitude = float(np.degrees(lat_rad))
+    m.longitude = float(np.degrees(lon_rad))
+    m.altitude = float(alt_m)
+    m.position_covariance = [float(x) for x in np.asarray(cov_enu_m2, dtype=float).reshape(9)]
+    m.position_covariance_type = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
+    return m
+
+
+def gnss_fix_fields(m: NavSatFix) -> tuple[int, float, float, float, np.ndarray]:
+    """``(t_ns, lat_rad, lon_rad, alt_m, cov_enu_m2 (3x3))`` of a /gnss/fix message."""
+    cov = np.array(m.position_covariance, dtype=float).reshape(3, 3)
+    return stamp_ns(m.header.stamp), float(np.radians(m.latitude)), float(np.radians(m.longitude)), m.altitude, cov
+
+
+def gnss_vel_msg(t_ns: int, v_n: np.ndarray, cov_m2_s2: np.ndarray) -> TwistWithCovarianceStamped:
+    """/gnss/vel: velocity over ground in ``world`` (ENU), m/s, stamped at the measurement instant; the
+    linear 3x3 block of the covariance carries the noise variance (angular part unused, -1 on its diagonal)."""
+    m = TwistWithCovarianceStamped()
+    m.header.stamp = stamp(t_ns)
+    m.header.frame_id = WORLD_FRAME
+    m.twist.twist.linear.x, m.twist.twist.linear.y, m.twist.twist.linear.z = (float(x) for x in v_n)
+    cov = np.zeros((6, 6))
+    cov[:3, :3] = cov_m2_s2
+    cov[3, 3] = cov[4, 4] = cov[5, 5] = -1.0
+    m.twist.covariance = [float(x) for x in cov.reshape(36)]
+    return m
+
+
+def gnss_vel_fields(m: TwistWithCovarianceStamped) -> tuple[int, np.ndarray, np.ndarray]:
+    """``(t_ns, v_n, cov 3x3)`` of a /gnss/vel message."""
+    lin = m.twist.twist.linear
+    cov = np.array(m.twist.covariance, dtype=float).reshape(6, 6)[:3, :3]
+    return stamp_ns(m.header.stamp), np.array([lin.x, lin.y, lin.z]), cov
+
+
+# -- navigation outputs -------------------------------------------------------------------------------------
+def nav_bias_msg(
+    t_ns: int, accel_bias_b: np.ndarray, gyro_bias_b: np.ndarray, accel_cov: np.ndarray, gyro_cov: np.ndarray
+) -> Imu:
+    """/nav/imu_bias: the estimated IMU biases as a ``sensor_msgs/Imu`` in ``base_link``:
+    ``angular_velocity`` = gyro bias (rad/s), ``linear_acceleration`` = accelerometer bias (m/s^2), their
+    3x3 covariances; no orientation (covariance[0] = -1)."""
+    m = Imu()
+    m.header.stamp = stamp(t_ns)
+    m.header.frame_id = BODY_FRAME
+    m.orientation_covariance[0] = -1.0
+    m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = (float(x) for x in gyro_bias_b)
+    m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z = (float(x) for x in accel_bias_b)
+    m.angular_velocity_covariance = [float(x) for x in np.asarray(gyro_cov).reshape(9)]
+    m.linear_acceleration_covariance = [float(x) for x in np.asarray(accel_cov).reshape(9)]
+    return m
+
+
+def nav_status_msg(t_ns: int, filter_name: str, mode: str, counters: Mapping[str, int]) -> DiagnosticArray:
+    """/nav/status: one DiagnosticStatus ``nav/<filter>``; level OK in 'flight'/'pad', WARN while
+    'aligning', ERROR when 'degraded'; message = mode; values = the rejection counters."""
+    level = {"flight": 0, "pad": 0, "aligning": 1}.get(mode, 2)
+    m = DiagnosticArray()
+    m.header.stamp = stamp(t_ns)
+    st = DiagnosticStatus(name=f"nav/{filter_name}", message=mode, hardware_id="vtvl_nav")
+    st.level = bytes([level])
+    st.values = [KeyValue(key=str(k), value=str(v)) for k, v in sorted(counters.items())]
+    m.status = [st]
+    return m

@@ -1,0 +1,35 @@
+"""``vtvl_nav_truth``: republishes /truth/odom as /nav/odom (same stamp), for studies that must not depend
+on an estimator (the paper's controller results used the true state). The only node besides the recorder
+that reads /truth/odom."""
+
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+
+from vtvl_common.ros.qos import LOCKSTEP_QOS
+
+
+class TruthNav(Node):
+    def __init__(self) -> None:
+        super().__init__("vtvl_nav")
+        self.pub = self.create_publisher(Odometry, "/nav/odom", LOCKSTEP_QOS)
+        self.create_subscription(Odometry, "/truth/odom", self.pub.publish, LOCKSTEP_QOS)
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    try:
+        rclpy.spin(TruthNav())
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        rclpy.try_shutdown()
+    sys.exit(0)
+
+
+if __name__ == "__main__":
+    main()
