@@ -6,9 +6,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from vtvl_nav.config import NavConfig
-
 from vtvl_common.params import from_flat
+from vtvl_nav.config import NavConfig
 from vtvl_sim.config import VehicleConfig
 
 
