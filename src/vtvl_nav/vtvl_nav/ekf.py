@@ -461,11 +461,17 @@ class QuaternionEKF:
         gate_chi2 : float
             Reject when the normalised innovation squared exceeds this (1 dof).
         """
-        z = float(self.x[2])
+        h, H = self.baro_model(self.x)
+        y = np.array([float(pressure_pa) - h])
+        return self._update(y, H, np.array([[float(variance_pa2)]]), gate_chi2)
+
+    def baro_model(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        """Eq. 86 at state ``x``: ``h(x) = p_ISA(h_pad + p_z)`` (Pa) and its Jacobian ``∂h/∂x`` (1x16),
+        ``dp/dz = -p g0 / (R T)`` in column ``p_z`` (:mod:`vtvl_nav.measurements`)."""
+        z = float(x[2])
         H = np.zeros((1, NX))
         H[0, 2] = baro_dpdz(z, *self._baro_ref)
-        y = np.array([float(pressure_pa) - baro_pressure(z, *self._baro_ref)])
-        return self._update(y, H, np.array([[float(variance_pa2)]]), gate_chi2)
+        return float(baro_pressure(z, *self._baro_ref)), H
 
     def update_position(self, p_n: np.ndarray, cov: np.ndarray, gate_chi2: float) -> UpdateResult:
         """Position update ``h(x) = p^n``, ``H = [I3, 0]`` (GNSS, or the pad position); ``cov`` in m²."""
