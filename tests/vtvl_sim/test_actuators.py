@@ -89,6 +89,34 @@ def test_gimbal_saturates_at_5_degrees():
     assert math.hypot(mx, my) == pytest.approx(lever * thrust * math.sin(LIMIT), rel=1e-12)
 
 
+@pytest.mark.parametrize("lever", [-0.05, 0.0, 5e-4])
+def test_gimbal_moment_uses_the_signed_lever_arm(lever):
+    """Pivot at or above the CG (or closer than the division floor): the moment is r x F with the true r."""
+    thrust = 12.0
+    fx, fy, fz, mx, my, mz = gimbal_force(1e-4, -2e-4, thrust, lever, LIMIT)
+    f = np.array([fx, fy, fz])
+    assert np.linalg.norm(f) == pytest.approx(thrust, rel=1e-12)
+    np.testing.assert_allclose([mx, my, mz], np.cross([0.0, 0.0, -lever], f), rtol=1e-12, atol=1e-15)
+
+
+def test_plant_rejects_gimbal_pivot_at_or_above_the_cg():
+    from vtvl_sim.massprops import mass_properties
+
+    cfg = VehicleConfig()
+    plant = Plant.from_config(cfg, _config_dir(), seed=0)  # the default pivot is fine
+    a, lnd = plant.ascent, plant.landing
+    cg_low = min(
+        mass_properties(ia, il, plant._MP)[1] for ia in (0.0, a.total_impulse_ns) for il in (0.0, lnd.total_impulse_ns)
+    )
+    assert cfg.gimbal.pivot_from_tail_m < cg_low
+    for pivot in (cg_low, cg_low + 0.05):
+        bad = replace(cfg, gimbal=replace(cfg.gimbal, pivot_from_tail_m=pivot))
+        with pytest.raises(ValueError, match=r"gimbal\.pivot_from_tail_m.*\[0\.\d{4}, 0\.\d{4}\] m"):
+            Plant.from_config(bad, _config_dir(), seed=0)
+    ok = replace(cfg, gimbal=replace(cfg.gimbal, pivot_from_tail_m=cg_low - 1e-6))
+    Plant.from_config(ok, _config_dir(), seed=0)
+
+
 def test_no_thrust_no_moment():
     assert gimbal_force(0.05, -0.05, 0.0, 0.2, LIMIT) == (0.0,) * 6
 
@@ -144,10 +172,12 @@ def test_wheel_delay_and_speed_on_pad():
     assert speeds[k_c - 1] == 0.0
     assert speeds[k_c] == pytest.approx(-u / j * 0.01, rel=1e-12)
     assert speeds[k_c + 5] == pytest.approx(-u / j * (0.01 + 5 * 0.02), rel=1e-12)
-    # keep pushing: the speed stops at max_speed (to within one RK4 sub-step of torque)
+    # keep pushing: the speed stops at max_speed, overshooting by at most one RK4 sub-step of the largest
+    # torque, max_torque * dt / J (1.8 rad/s with the defaults)
     for _ in range(200):
         out = plant.step(np.array([0.0, 0.0, -0.05]), False)
-    assert cfg.wheel.max_speed_rad_s <= out.actuators.wheel_speed_rad_s <= cfg.wheel.max_speed_rad_s + 0.05 / j * 0.002
+    overshoot = cfg.wheel.max_torque_nm * cfg.integration.physics_dt_s / j
+    assert cfg.wheel.max_speed_rad_s <= out.actuators.wheel_speed_rad_s <= cfg.wheel.max_speed_rad_s + overshoot
     assert out.actuators.wheel_torque_nm == 0.0
 
 

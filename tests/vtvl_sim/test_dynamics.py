@@ -64,19 +64,38 @@ def test_torque_free_tumbling_conserves_momentum_and_energy(wheel_speed):
 
 
 def test_wheel_torque_is_internal_momentum_conserved():
-    """A wheel torque moves momentum between wheel and body; the total in n is unchanged."""
+    """A wheel torque moves momentum between wheel and body; the total in n is unchanged.
+
+    Axisymmetric body, no external torque: ``(omega x H)_z = 0``, so ``(I_a - J) omega_dot_z = u`` and
+    ``Omega_dot = -u/J - omega_dot_z = -(u/J) (1 + J/(I_a - J))``, both constant while the torque acts.
+    The command of tick 0 reaches the wheel after ``wheel.delay_s``, so over 100 ticks (2 s) it acts for
+    ``2 - delay`` s: with u = 0.002 N m, J = 2.2e-5 kg m^2 and I_a = 4.87e-4 kg m^2 (no motors) the wheel
+    ends at about -190 rad/s and the body's roll rate rises from 1.0 to about 9.6 rad/s.
+    """
     plant = Plant(_vacuum_cfg(max_time_s=20.0), None, None, seed=0, gravity_m_s2=0.0)
-    plant.set_state([0, 0, 100.0], [0, 0, 0], from_axis_angle(np.array([1.0, 0, 0]), 0.4), [0.5, 0.2, 1.0])
+    w0 = np.array([0.5, 0.2, 1.0])
+    plant.set_state([0, 0, 100.0], [0, 0, 0], from_axis_angle(np.array([1.0, 0, 0]), 0.4), w0)
     h0 = _angular_momentum_n(plant)
-    for _ in range(100):  # 2 s at 0.002 N m: the light body spins up to ~16 rad/s, the wheel to ~-35 rad/s
-        plant.step(np.array([0.0, 0.0, 0.002]), False)
+    u = 0.002
+    for _ in range(100):
+        plant.step(np.array([0.0, 0.0, u]), False)
     x = plant.state
-    assert abs(x[dyn.IX_WS]) > 10.0  # the wheel did spin up
+    j = plant.cfg.wheel.inertia_kg_m2
+    ia = plant.initial_output().truth.inertia_b_kg_m2[2]
+    dt_on = 100 * plant.tick_s - plant.cfg.wheel.delay_s
+    assert x[dyn.IX_WS] == pytest.approx(-(u / j) * dt_on * (1.0 + j / (ia - j)), rel=1e-9)
+    assert x[dyn.IX_W + 2] == pytest.approx(w0[2] + u * dt_on / (ia - j), rel=1e-9)
     assert np.linalg.norm(_angular_momentum_n(plant) - h0) <= 1e-6 * np.linalg.norm(h0)
 
 
-def test_free_fall_matches_analytic_and_touchdown_located():
-    tilt = 0.3
+def _geometry():
+    af = VehicleConfig().airframe
+    return 0.5 * af.body_diameter_m, af.body_length_m, af.body_length_m + af.nose_length_m
+
+
+@pytest.mark.parametrize("tilt", [0.0, 0.3, 0.5 * math.pi])
+def test_free_fall_matches_analytic_and_touchdown_located(tilt):
+    """Upright: the tail point touches; tilted: the lowest point of the tail rim; horizontal: the tube."""
     q0 = from_axis_angle(np.array([1.0, 1.0, 0.0]), tilt)
     p0 = np.array([1.0, -2.0, 30.0])
     v0 = np.array([0.5, -1.0, 4.0])
@@ -94,14 +113,110 @@ def test_free_fall_matches_analytic_and_touchdown_located():
             np.testing.assert_allclose(out.truth.specific_force_b, 0.0, atol=1e-12)
     td = [e for e in out.events if e.name == "touchdown"]
     assert len(td) == 1
-    # tail point height: z(t) - cg cos(tilt) = 0
-    zc = p0[2] - cg * math.cos(tilt)
+    # lowest point of the tail rim: z(t) - cg cos(tilt) - R sin(tilt) = 0 (for tilt = 90 deg: z - R)
+    radius, _lb, _lt = _geometry()
+    zc = p0[2] - cg * math.cos(tilt) - radius * math.sin(tilt)
     t_star = (v0[2] + math.sqrt(v0[2] ** 2 + 2.0 * G0 * zc)) / G0
     assert abs(td[0].t_s - t_star) <= 1e-6
     assert out.truth.t_s == td[0].t_s
     assert td[0].values["vertical_speed_m_s"] == pytest.approx(v0[2] - G0 * t_star, abs=1e-5)
+    # no rotation: the contact point moves with the CG
+    assert td[0].values["contact_vertical_speed_m_s"] == pytest.approx(v0[2] - G0 * t_star, abs=1e-5)
+    if tilt < 1.0:
+        assert td[0].values["contact_from_tail_m"] == 0.0
     assert td[0].values["tilt_rad"] == pytest.approx(tilt, abs=1e-9)
     assert td[0].values["x_m"] == pytest.approx(p0[0] + v0[0] * t_star, abs=1e-6)
+
+
+def test_inverted_drop_touches_down_on_the_nose_tip():
+    """Nose down: the nose tip, ``L_b + L_n - cg`` below the CG, reaches the ground first."""
+    plant = Plant(_vacuum_cfg(), None, None, seed=0)
+    z0 = 5.0
+    plant.set_state([0, 0, z0], [0, 0, 0], from_axis_angle(np.array([1.0, 0, 0]), math.pi), [0, 0, 0])
+    cg = plant.initial_output().truth.cg_from_tail_m
+    _r, _lb, lt = _geometry()
+    events = []
+    while not plant.done:
+        events += plant.step(np.zeros(3), False).events
+    td = [e for e in events if e.name == "touchdown"]
+    assert len(td) == 1
+    t_star = math.sqrt(2.0 * (z0 - (lt - cg)) / G0)
+    assert abs(td[0].t_s - t_star) <= 1e-6
+    assert td[0].values["contact_from_tail_m"] == pytest.approx(lt, abs=1e-12)
+    assert td[0].values["contact_vertical_speed_m_s"] == pytest.approx(-G0 * t_star, abs=1e-5)
+
+
+def test_touchdown_of_the_tail_while_the_cg_rises():
+    """Rotating back upright near the ground with the CG rising: the tail rim still hits (gravity 0).
+
+    Attitude = rotation about n x by ``theta(t) = theta0 + w t``; the tail rim's lowest point is at
+    ``h(t) = z0 + v t - cg cos(theta) - R sin(theta)`` (theta > 0), velocity
+    ``v + w (cg sin(theta) - R cos(theta))``.
+    """
+    from scipy.optimize import brentq
+
+    plant = Plant(_vacuum_cfg(max_time_s=1.0), None, None, seed=0, gravity_m_s2=0.0)
+    cg = plant.initial_output().truth.cg_from_tail_m
+    radius, _lb, _lt = _geometry()
+    th0, w, v = 0.5, -8.0, 0.05
+    z0 = 0.01 + cg * math.cos(th0) + radius * math.sin(th0)
+    plant.set_state([0, 0, z0], [0, 0, v], from_axis_angle(np.array([1.0, 0, 0]), th0), [w, 0, 0])
+
+    def h(t):
+        th = th0 + w * t
+        return z0 + v * t - cg * math.cos(th) - radius * math.sin(th)
+
+    t_star = brentq(h, 0.0, 0.05, xtol=1e-14)
+    events = []
+    while not plant.done:
+        events += plant.step(np.zeros(3), False).events
+    td = [e for e in events if e.name == "touchdown"]
+    assert len(td) == 1
+    assert abs(td[0].t_s - t_star) <= 1e-6
+    th = th0 + w * t_star
+    assert td[0].values["vertical_speed_m_s"] == pytest.approx(v, abs=1e-12)  # the CG rises
+    assert td[0].values["contact_vertical_speed_m_s"] == pytest.approx(
+        v + w * (cg * math.sin(th) - radius * math.cos(th)), abs=1e-5
+    )
+    assert td[0].values["contact_vertical_speed_m_s"] < 0.0
+
+
+@pytest.mark.parametrize("v0,expect", [(-1.0, "now"), (1.0, "later")])
+def test_touchdown_starting_below_ground_uses_the_contact_velocity(v0, expect):
+    """Contact point 1 mm under the pad at the start: touchdown at once if it moves down, else at the crossing."""
+    plant = Plant(_vacuum_cfg(), None, None, seed=0)
+    cg = plant.initial_output().truth.cg_from_tail_m
+    plant.set_state([0, 0, cg - 1e-3], [0, 0, v0])
+    events = []
+    while not plant.done:
+        events += plant.step(np.zeros(3), False).events
+    td = [e for e in events if e.name == "touchdown"]
+    assert len(td) == 1
+    if expect == "now":
+        assert td[0].t_s == 0.0
+    else:  # h(t) = -1e-3 + v0 t - g t^2 / 2 = 0, the later root (on the way down)
+        t_star = (v0 + math.sqrt(v0 * v0 - 2.0 * G0 * 1e-3)) / G0
+        assert abs(td[0].t_s - t_star) <= 1e-6
+
+
+@pytest.mark.parametrize("v0", [-0.1, 0.5])
+def test_touchdown_arming_after_liftoff(v0):
+    """Not armed (just lifted off): a hop that never clears the 1 mm margin ends 1 mm under the pad; one that
+    clears it ends at the ground."""
+    plant = Plant(_vacuum_cfg(), None, None, seed=0)
+    cg = plant.initial_output().truth.cg_from_tail_m
+    h0 = 0.5e-3
+    plant.set_state([0, 0, cg + h0], [0, 0, v0])
+    plant._flags[dyn.FL_TOUCHDOWN_ARMED] = 0  # as right after liftoff
+    events = []
+    while not plant.done:
+        events += plant.step(np.zeros(3), False).events
+    td = [e for e in events if e.name == "touchdown"]
+    assert len(td) == 1
+    h_td = -dyn.TOUCHDOWN_ARM_HEIGHT_M if v0 < 0 else 0.0
+    # h0 + v0 t - g t^2 / 2 = h_td
+    t_star = (v0 + math.sqrt(v0 * v0 + 2.0 * G0 * (h0 - h_td))) / G0
+    assert abs(td[0].t_s - t_star) <= 1e-6
 
 
 def test_apogee_located():

@@ -91,11 +91,12 @@ def test_vertical_ascent_matches_independent_1d_integration():
     t_ap, z_ap = r2.t_events[0][0], r2.y_events[0][0][0]
 
     assert events["liftoff"].t_s == pytest.approx(t_lift, abs=1e-5)
-    assert events["apogee"].values["altitude_m"] - z0 == pytest.approx(z_ap, rel=5e-3)
-    assert events["apogee"].t_s == pytest.approx(t_ap, rel=5e-3)
-    # delivered impulse after burnout = trapezoid integral of the curve
+    # observed agreement ~1e-6 (RK4 at 2 ms with the curve's interior kinks inside steps)
+    assert events["apogee"].values["altitude_m"] - z0 == pytest.approx(z_ap, rel=1e-5)
+    assert events["apogee"].t_s == pytest.approx(t_ap, rel=1e-5)
+    # delivered impulse after burnout = trapezoid integral of the curve (exact by construction)
     after = next(o for o in outs if o.t_s > t_c[-1] + 0.05)
-    assert after.actuators.impulse_ascent_ns == pytest.approx(total, rel=5e-3)
+    assert after.actuators.impulse_ascent_ns == pytest.approx(total, rel=1e-12)
     assert after.truth.mass_kg == pytest.approx(m_dry, rel=1e-12)
     assert events["ascent_burnout"].t_s == pytest.approx(t_c[-1], abs=1e-12)
     # in flight the accelerometer's truth is thrust/mass along body z

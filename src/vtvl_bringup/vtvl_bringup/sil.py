@@ -22,6 +22,7 @@ from vtvl_bringup.open_loop import OpenLoopConfig
 from vtvl_common.params import ConfigError, flatten, from_flat, load_params_file, params_yaml
 from vtvl_sim.config import SimRunConfig, VehicleConfig
 from vtvl_sim.motor import EngError, load_eng
+from vtvl_sim.plant import Plant
 
 EXIT_OK, EXIT_FAIL, EXIT_CONFIG, EXIT_GRAPH, EXIT_ABORT = 0, 1, 2, 3, 4
 CONTROLLERS = ("none", "open_loop")
@@ -106,6 +107,10 @@ def prepare(opts: SilOptions) -> Prepared:
         load_eng(path)  # a malformed .eng raises EngError naming file and line
         resolved[key] = str(path)
     vehicle = from_flat(VehicleConfig, resolved, source="resolved configuration")
+    try:  # checks that need the motors too (e.g. the gimbal pivot below every CG of the flight)
+        Plant.from_config(vehicle, Path("/"), 0)
+    except ValueError as exc:
+        raise ConfigError(str(sources[-1]), "", str(exc)) from None
     ol = from_flat(OpenLoopConfig, opts.open_loop, source="--open-loop")
     run = SimRunConfig(
         seed=opts.seed,

@@ -11,10 +11,11 @@ Process model ``x_{k+1} = f(x_k, u_k)`` (Euler discretisation of the Fourth Mode
 ``q̄ = q / |q|`` (``f`` depends on the direction of ``q`` only), ``R = R(q̄)``:
 
 * ``ω = ω_m - b_g - R^T ω_ie^n``          body rate w.r.t. n, earth-rate compensated (eqs. 83-84)
-* ``a^n = R (a_m - b_a) + g^n``, ``g^n = [0, 0, -g0]``   (eq. 85 solved for the acceleration)
-* ``p+ = p + v dt + a^n dt²/2``, ``v+ = v + a^n dt``
 * ``q+ = n(q̄ ⊗ exp(ω dt / 2))`` with ``n(r) = r / |r|`` (§6.3's norm-preserving update, then normalised
   against round-off)
+* ``a^n = R(q+) (a_m - b_a) + g^n``, ``g^n = [0, 0, -g0]``   (eq. 85 solved for the acceleration; the
+  sample is taken at the END of the step, so it is rotated with the attitude of that instant)
+* ``p+ = p + v dt + a^n dt²/2``, ``v+ = v + a^n dt``
 * ``b_a+ = b_a``, ``b_g+ = b_g`` (random walks in the process noise).
 
 Normalisation and the covariance: every quaternion row of ``F = ∂f/∂x`` contains the normalisation
@@ -178,14 +179,16 @@ def _propagate(x, dt, gyro, accel, earth_n, g):
     bg = x[13:16]
     r = _rotmat(qb)
     fb = accel - ba
-    a_n = r @ fb
-    a_n[2] -= g
     omega = gyro - bg - r.T @ earth_n
     e, de = _exp_half_and_jac(omega * dt)
     rq = _qleft(qb) @ e  # q̄ ⊗ e
     sr = math.sqrt(rq[0] * rq[0] + rq[1] * rq[1] + rq[2] * rq[2] + rq[3] * rq[3])
     qn = rq / sr
     nr = (np.eye(4) - np.outer(qn, qn)) / sr  # ∂n(r)/∂r
+    # the specific force is sampled at the end of the step: rotate it with the attitude of that instant
+    rn = _rotmat(qn)
+    a_n = rn @ fb
+    a_n[2] -= g
 
     xn = x.copy()
     for i in range(3):
@@ -195,23 +198,28 @@ def _propagate(x, dt, gyro, accel, earth_n, g):
 
     F = np.eye(16)
     B = np.zeros((16, 6))
-    da_dq = _drot(qb, fb, False) @ nq  # ∂a^n/∂q
     dw_dq = -(_drot(qb, earth_n, True) @ nq)  # ∂ω/∂q
-    ql = _qleft(qb)
-    dr_dw = (ql @ de) * dt  # ∂r/∂ω
+    dr_dw = (_qleft(qb) @ de) * dt  # ∂r/∂ω
     dr_dq = _qright(e) @ nq + dr_dw @ dw_dq
-    dqn_dq = nr @ dr_dq
-    dqn_dw = nr @ dr_dw
+    dqn_dq = nr @ dr_dq  # ∂q+/∂q
+    dqn_dw = nr @ dr_dw  # ∂q+/∂ω = ∂q+/∂ω_m = -∂q+/∂b_g
+    dR = _drot(qn, fb, False)  # ∂(R(q+) f)/∂q+
+    da_dq = dR @ dqn_dq  # ∂a^n/∂q
+    da_dw = dR @ dqn_dw  # ∂a^n/∂ω
     for i in range(3):
         F[i, 3 + i] = dt
         for j in range(4):
             F[i, 6 + j] = 0.5 * dt * dt * da_dq[i, j]
             F[3 + i, 6 + j] = dt * da_dq[i, j]
         for j in range(3):
-            F[i, 10 + j] = -0.5 * dt * dt * r[i, j]
-            F[3 + i, 10 + j] = -dt * r[i, j]
-            B[i, 3 + j] = 0.5 * dt * dt * r[i, j]
-            B[3 + i, 3 + j] = dt * r[i, j]
+            F[i, 10 + j] = -0.5 * dt * dt * rn[i, j]
+            F[3 + i, 10 + j] = -dt * rn[i, j]
+            F[i, 13 + j] = -0.5 * dt * dt * da_dw[i, j]
+            F[3 + i, 13 + j] = -dt * da_dw[i, j]
+            B[i, 3 + j] = 0.5 * dt * dt * rn[i, j]
+            B[3 + i, 3 + j] = dt * rn[i, j]
+            B[i, j] = 0.5 * dt * dt * da_dw[i, j]
+            B[3 + i, j] = dt * da_dw[i, j]
     for i in range(4):
         for j in range(4):
             F[6 + i, 6 + j] = dqn_dq[i, j]
@@ -444,6 +452,9 @@ class QuaternionEKF:
         )
 
     def _update(self, y, H, R, gate) -> UpdateResult:
+        """Gated Joseph-form update; a non-finite measurement or covariance is rejected (NIS = NaN)."""
+        if not (np.all(np.isfinite(y)) and np.all(np.isfinite(R))):
+            return UpdateResult(float("nan"), False)
         x, P, nis, ok = _update_kernel(self.x, self.P, y, H, R, float(gate), self._norm_var)
         if ok:
             self.x, self.P = x, P

@@ -118,41 +118,50 @@ def state_error(x_true: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 @njit(cache=True)
 def _strapdown(x, dt, gyro, accel, earth_n, g):
-    """Nominal strapdown over ``dt`` with one IMU sample (in place). Returns ``(R, f_b, ω_b)`` at the start."""
+    """Nominal strapdown over ``dt`` with the interval's IMU reading (in place).
+
+    ``ω = ω_m - b_g - Rᵀ ω_ie`` (eqs. 83-84), ``f = a_m - b_a`` (eq. 85); the specific force is rotated
+    with the mid-interval attitude ``R_mid = R Exp(ω dt/2)`` (second order), ``a = R_mid f + g^n``;
+    ``p += v dt + a dt²/2``, ``v += a dt``, ``q ← q ⊗ exp(ω dt/2)`` (§6.3, unit norm kept).
+    Returns ``(R, R_mid, f, ω)``.
+    """
     q = x[6:10]
     R = to_rotmat(q)
     w = gyro - x[13:16] - R.T @ earth_n  # compensated rate of b relative to n (eqs. 83-84), body
     f = accel - x[10:13]  # compensated specific force (eq. 85), body
-    a = R @ f
+    Rm = to_rotmat(mul(q, exp_rotvec(0.5 * dt * w)))
+    a = Rm @ f
     a[2] -= g
     for i in range(3):
         x[i] += x[3 + i] * dt + 0.5 * a[i] * dt * dt
         x[3 + i] += a[i] * dt
     x[6:10] = normalize(mul(q, exp_rotvec(w * dt)))  # q ⊗ exp(ω dt / 2), §6.3
-    return R, f, w
+    return R, Rm, f, w
 
 
 @njit(cache=True)
-def _error_jacobian(R, f, w, dt, earth_n):
+def _error_jacobian(R, Rm, f, w, dt, earth_n):
     """Discrete error-state transition ``F`` of one strapdown step (see :func:`error_jacobian`)."""
     F = np.eye(15)
-    Sf = skew(R @ f)
-    dt2 = 0.5 * dt * dt
-    M = R @ left_jacobian(w * dt) * dt
     Se = skew(earth_n)
-    MRt = M @ R.T
+    # acceleration error δa = Aθ δθ + Aba δb_a + Abg δb_g
+    B = Rm @ skew(f) @ left_jacobian(0.5 * dt * w).T * (0.5 * dt)  # Rm [f]x J_r(ω dt/2) dt/2
+    Ath = -skew(Rm @ f) + B @ R.T @ Se
+    Abg = B
+    M = R @ left_jacobian(w * dt) * dt
+    Tth = M @ R.T @ Se
+    h2 = 0.5 * dt * dt
     for i in range(3):
         F[i, 3 + i] = dt
         for j in range(3):
-            F[i, 6 + j] = -Sf[i, j] * dt2
-            F[i, 9 + j] = -R[i, j] * dt2
-            F[3 + i, 6 + j] = -Sf[i, j] * dt
-            F[3 + i, 9 + j] = -R[i, j] * dt
+            F[i, 6 + j] = Ath[i, j] * h2
+            F[i, 9 + j] = -Rm[i, j] * h2
+            F[i, 12 + j] = Abg[i, j] * h2
+            F[3 + i, 6 + j] = Ath[i, j] * dt
+            F[3 + i, 9 + j] = -Rm[i, j] * dt
+            F[3 + i, 12 + j] = Abg[i, j] * dt
+            F[6 + i, 6 + j] -= Tth[i, j]
             F[6 + i, 12 + j] = -M[i, j]
-            acc = 0.0
-            for k in range(3):
-                acc += MRt[i, k] * Se[k, j]
-            F[6 + i, 6 + j] -= acc
     return F
 
 
@@ -182,8 +191,8 @@ def predict_kernel(x, P, dt, gyro, accel, earth_n, g, psd4):
     np.ndarray, shape (3,)
         Compensated body rate ``ω_b`` of this sample, rad/s.
     """
-    R, f, w = _strapdown(x, dt, gyro, accel, earth_n, g)
-    F = _error_jacobian(R, f, w, dt, earth_n)
+    R, Rm, f, w = _strapdown(x, dt, gyro, accel, earth_n, g)
+    F = _error_jacobian(R, Rm, f, w, dt, earth_n)
     Pn = F @ P @ F.T
     na = psd4[1]
     for i in range(3):
@@ -272,18 +281,36 @@ def reset_jacobian(dtheta_hat: np.ndarray) -> np.ndarray:
 def error_jacobian(x: np.ndarray, dt: float, gyro: np.ndarray, accel: np.ndarray, earth_n: np.ndarray) -> np.ndarray:
     """The discrete error-state Jacobian ``F`` of one strapdown step from nominal ``x`` (eq. 89, corrected).
 
-    With ``R = R(q)``, ``f = a_m - b_a``, ``ω = ω_m - b_g - Rᵀ ω_ie``, ``J = J_l(ω dt)``::
+    With ``R = R(q)``, ``f = a_m - b_a``, ``ω = ω_m - b_g - Rᵀ ω_ie``, ``R_mid = R Exp(ω dt/2)``,
+    ``J = J_l(ω dt)``, ``B = R_mid [f]× J_r(ω dt/2) dt/2`` and the acceleration error
+    ``δa = (-[R_mid f]× + B Rᵀ [ω_ie]×) δθ - R_mid δb_a + B δb_g``::
 
-        δp' = δp + δv dt - ½ [R f]× δθ dt² - ½ R δb_a dt²
-        δv' = δv - [R f]× δθ dt - R δb_a dt
+        δp' = δp + δv dt + δa dt²/2
+        δv' = δv + δa dt
         δθ' = (I - R J Rᵀ [ω_ie]× dt) δθ - R J dt δb_g
         δb' = δb
+
+    Parameters
+    ----------
+    x : np.ndarray, shape (16,)
+        Nominal state before the step.
+    dt : float
+        Step, s.
+    gyro, accel : np.ndarray, shape (3,)
+        IMU reading of the interval (rad/s, m/s², body).
+    earth_n : np.ndarray, shape (3,)
+        Earth rate, rad/s, n frame.
     """
-    x = np.asarray(x, dtype=np.float64)
-    R = to_rotmat(x[6:10])
-    f = np.asarray(accel, dtype=np.float64) - x[10:13]
-    w = np.asarray(gyro, dtype=np.float64) - x[13:16] - R.T @ earth_n
-    return _error_jacobian(R, f, w, float(dt), np.asarray(earth_n, dtype=np.float64))
+    y = np.array(x, dtype=np.float64)
+    R, Rm, f, w = _strapdown(
+        y,
+        float(dt),
+        np.asarray(gyro, dtype=np.float64),
+        np.asarray(accel, dtype=np.float64),
+        np.asarray(earth_n, dtype=np.float64),
+        G0_M_S2,
+    )
+    return _error_jacobian(R, Rm, f, w, float(dt), np.asarray(earth_n, dtype=np.float64))
 
 
 class RIEKF:

@@ -10,14 +10,17 @@ Gimbal (eqs. 21-23, with the saturation-consistent moment instead of eq. 24 for 
   command itself is a ZOH (its mean instant is ``t_c + 0.01``) the mean delay is the paper's 0.07 s.
   :class:`ActuatorTiming` does this with integer tick indices; switch instants that fall inside a tick
   (other delays) are returned as breakpoints so the physics sub-steps end on them.
-* Desired lateral force ``f = [-u_y, u_x] / l`` with ``l`` the distance from the gimbal pivot (centre of
-  thrust, COT) to the *current* centre of mass, saturated at ``|f| <= T sin(limit)`` (eq. 22), thrust
+* Desired lateral force ``f = [-u_y, u_x] / max(l, MIN_LEVER_ARM_M)`` with ``l = cg - pivot`` the signed
+  distance from the gimbal pivot (centre of thrust, COT) to the *current* centre of mass along +z body (the
+  floor only avoids a division by zero), saturated at ``|f| <= T sin(limit)`` (eq. 22), thrust
   ``[f_x, f_y, sqrt(T^2 - |f|^2)]`` in body axes (eq. 23), ``T`` the total thrust of both motors (they
   share the gimbal mount).
-* Moment = ``r_cot x F`` about the CG, ``r_cot = [0, 0, -l]``: ``[l f_y, -l f_x, 0]``; unsaturated this is
-  exactly ``[u_x, u_y, 0]`` (eq. 24), saturated it is the moment the deflected thrust really produces (eq.
-  24 as written keeps ``u`` even when the force is clipped — deviation noted in docs/physics.md). With
-  ``T = 0`` there is no force and no moment.
+* Moment = ``r_cot x F`` about the CG with the *signed* ``r_cot = [0, 0, -l]`` (CG to pivot):
+  ``[l f_y, -l f_x, 0]``; unsaturated this is exactly ``[u_x, u_y, 0]`` (eq. 24), saturated it is the
+  moment the deflected thrust really produces (eq. 24 as written keeps ``u`` even when the force is
+  clipped — deviation noted in docs/physics.md). With ``T = 0`` there is no force and no moment. A pivot
+  at or above the CG cannot steer (``l <= 0``: the moment vanishes or reverses); the plant rejects such a
+  configuration at construction.
 
 Reaction wheel: ``u_z(t - wheel_delay)`` (continuous delay of the ZOH command), clipped to
 ``+-max_torque``; a torque that would drive the wheel speed (relative to the body) beyond ``max_speed`` is
@@ -32,7 +35,7 @@ from numba import njit
 
 __all__ = ["gimbal_force", "gimbal_angles", "wheel_torque", "ActuatorTiming", "MIN_LEVER_ARM_M"]
 
-#: smallest COT-to-COM lever arm used in eq. 21 (a CG at or below the pivot cannot be steered).
+#: floor of the COT-to-COM lever arm in the division of eq. 21 only (the moment uses the signed arm).
 MIN_LEVER_ARM_M = 1e-3
 
 #: tolerance, in units of a period, under which a time counts as on a grid instant.
@@ -50,7 +53,8 @@ def gimbal_force(u_x: float, u_y: float, thrust_n: float, cot_to_com_m: float, l
     thrust_n : float
         Total thrust magnitude, N (>= 0).
     cot_to_com_m : float
-        Distance from the gimbal pivot (COT) to the current centre of mass along +z body, m.
+        Signed distance from the gimbal pivot (COT) to the current centre of mass along +z body,
+        ``cg - pivot``, m (positive for a pivot aft of the CG).
     limit_rad : float
         Maximum deflection of the thrust vector from the centre line, rad.
 
@@ -63,9 +67,9 @@ def gimbal_force(u_x: float, u_y: float, thrust_n: float, cot_to_com_m: float, l
     """
     if thrust_n <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    lever = max(cot_to_com_m, MIN_LEVER_ARM_M)
-    fx = -u_y / lever
-    fy = u_x / lever
+    lever_div = max(cot_to_com_m, MIN_LEVER_ARM_M)  # only to avoid dividing by zero
+    fx = -u_y / lever_div
+    fy = u_x / lever_div
     fmag = math.sqrt(fx * fx + fy * fy)
     fmax = thrust_n * math.sin(limit_rad)
     if fmag > fmax:
@@ -74,7 +78,8 @@ def gimbal_force(u_x: float, u_y: float, thrust_n: float, cot_to_com_m: float, l
         fy *= s
         fmag = fmax
     fz = math.sqrt(max(thrust_n * thrust_n - fmag * fmag, 0.0))
-    # r_cot x F with r_cot = (0, 0, -lever)
+    # r_cot x F with the signed r_cot = (0, 0, -l) from the CG to the pivot
+    lever = cot_to_com_m
     return fx, fy, fz, lever * fy, -lever * fx, 0.0
 
 

@@ -69,7 +69,13 @@ P_T0 = 8  # K
 P_AERO_ON = 9  # 1.0 / 0.0
 P_T_IGN_A = 10  # ascent ignition time, s (inf: not ignited)
 P_T_IGN_L = 11  # landing ignition time, s (inf: not commanded)
-P_SIZE = 12
+P_BODY_RADIUS = 12  # outer radius of the body tube, m
+P_N_RIMS = 13  # number of contact rims in use (float), <= N_RIMS_MAX
+P_RIM_Z = 14  # P_RIM_Z + i: axial position of contact rim i, m from the tail (0: tail, last: nose tip)
+N_NOSE_STATIONS = 16  # nose profile stations, shoulder to tip
+N_RIMS_MAX = 1 + N_NOSE_STATIONS  # the tail rim + the nose stations
+P_RIM_R = P_RIM_Z + N_RIMS_MAX  # P_RIM_R + i: radius of contact rim i, m (0 at the nose tip)
+P_SIZE = P_RIM_R + N_RIMS_MAX
 
 # --- diagnostics array, evaluated at each output instant -----------------------------------------------
 DG_A_N = 0  # 0:3 acceleration of the CG, m/s^2, n
@@ -104,10 +110,50 @@ EV_SIZE = 5
 # flags (int64 array, in/out)
 FL_ON_PAD = 0
 FL_APOGEE_ARMED = 1
-FL_SIZE = 2
+FL_TOUCHDOWN_ARMED = 2  # 0 from liftoff until the contact point has cleared TOUCHDOWN_ARM_HEIGHT_M
+FL_SIZE = 3
 
 #: root-finding tolerance on event instants, s
 EVENT_TOL_S = 1e-8
+
+#: after liftoff, touchdown is armed once the lowest point of the airframe is this high, m; a hop that never
+#: clears it ends (touchdown) when the lowest point sinks this far below the pad instead.
+TOUCHDOWN_ARM_HEIGHT_M = 1e-3
+
+
+def set_contact_geometry(P: np.ndarray, airframe) -> None:
+    """Write the airframe's contact geometry into the general parameter array ``P`` (in place).
+
+    The airframe is a convex solid of revolution: the body tube ``[0, L_b]`` (m from the tail) of radius
+    ``R`` and the nose cone ``[L_b, L_b + L_n]`` (profile :func:`.aero.nose_profile`; ogive, cone and
+    ellipsoid are all concave in radius, so the solid is convex). Its lowest point therefore lies on one
+    of its circular cross-sections ("rims"): the tail rim ``(0, R)``, or a nose station ``(z_i, r_i)``
+    from the shoulder ``(L_b, R)`` to the tip ``(L_b + L_n, 0)``. The nose stations are spaced
+    quadratically toward the tip, where the profile curves most.
+
+    Parameters
+    ----------
+    P : np.ndarray (P_SIZE,)
+        General parameter array (``P_BODY_RADIUS``, ``P_N_RIMS``, ``P_RIM_Z``, ``P_RIM_R`` are written).
+    airframe : AirframeConfig
+        ``body_diameter_m``, ``body_length_m``, ``nose_length_m``, ``nose_shape``.
+    """
+    from .aero import nose_profile
+
+    r = 0.5 * airframe.body_diameter_m
+    lb = airframe.body_length_m
+    ln = airframe.nose_length_m
+    # distance from the tip: ln at the shoulder down to 0 at the tip, denser near the tip
+    k = np.arange(N_NOSE_STATIONS, dtype=np.float64) / (N_NOSE_STATIONS - 1)
+    x_tip = ln * (1.0 - k) ** 2
+    P[P_BODY_RADIUS] = r
+    P[P_N_RIMS] = float(N_RIMS_MAX)
+    P[P_RIM_Z] = 0.0
+    P[P_RIM_R] = r
+    P[P_RIM_Z + 1 : P_RIM_Z + N_RIMS_MAX] = lb + ln - x_tip
+    P[P_RIM_R + 1 : P_RIM_R + N_RIMS_MAX] = nose_profile(airframe.nose_shape, ln, r, x_tip)
+    P[P_RIM_R + 1] = r  # the shoulder exactly
+    P[P_RIM_R + N_RIMS_MAX - 1] = 0.0  # the tip exactly
 
 
 @njit(cache=True)
@@ -249,11 +295,68 @@ def cg_from_tail(t, P, MP, at, af, ac, lt, lf, lc):
 
 
 @njit(cache=True)
-def tail_height(t, x, P, MP, at, af, ac, lt, lf, lc):
-    """Height (m, n z) of the tail point: body point ``-cg_from_tail`` along body z from the CG."""
+def contact_point(t, x, P, MP, at, af, ac, lt, lf, lc):
+    """Lowest point of the airframe: its height and vertical velocity, and where on the airframe it is.
+
+    The lowest point of rim ``i`` (axial position ``z_i`` from the tail, radius ``r_i``) is
+    ``p_z + (z_i - cg) a_z - r_i sin(tilt)``, ``a_z = (R_nb)_zz`` the vertical component of body z and
+    ``sin(tilt) = sqrt((R_nb)_zx^2 + (R_nb)_zy^2)``; the minimum over the rims (:func:`set_contact_geometry`)
+    is the contact height. Its body position is ``r_c = (z_i - cg) z + r_i d``, ``d`` the unit body-xy
+    direction pointing most downward, and its velocity ``v_z + (R_nb (omega x r_c))_z`` (the slow drift of
+    the CG through the structure as propellant burns is not included).
+
+    Parameters
+    ----------
+    t : float
+        Sim time, s (for the current CG).
+    x : np.ndarray (NX,)
+        State.
+    P, MP, at, af, ac, lt, lf, lc
+        See :func:`evaluate`.
+
+    Returns
+    -------
+    height_m : float
+        Height of the lowest point above the pad (n z), m.
+    vertical_speed_m_s : float
+        n-z velocity of that material point, m/s.
+    from_tail_m : float
+        Axial position of the touching rim, m from the tail (0: tail rim; ``L_b + L_n``: nose tip).
+    """
     cg = cg_from_tail(t, P, MP, at, af, ac, lt, lf, lc)
-    r22 = 1.0 - 2.0 * (x[IX_Q + 1] ** 2 + x[IX_Q + 2] ** 2)
-    return x[IX_P + 2] - cg * r22
+    qw, qx, qy, qz = x[IX_Q], x[IX_Q + 1], x[IX_Q + 2], x[IX_Q + 3]
+    # bottom row of R_nb: n-z components of the body axes
+    r20 = 2.0 * (qx * qz - qw * qy)
+    r21 = 2.0 * (qy * qz + qw * qx)
+    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    st = math.sqrt(r20 * r20 + r21 * r21)
+    pz = x[IX_P + 2]
+    best = math.inf
+    ib = 0
+    for i in range(int(P[P_N_RIMS])):
+        h = pz + (P[P_RIM_Z + i] - cg) * r22 - P[P_RIM_R + i] * st
+        if h < best:
+            best = h
+            ib = i
+    zc = P[P_RIM_Z + ib] - cg
+    rc = P[P_RIM_R + ib]
+    cx = 0.0
+    cy = 0.0
+    if st > 0.0:
+        cx = -rc * r20 / st
+        cy = -rc * r21 / st
+    wx, wy, wz = x[IX_W], x[IX_W + 1], x[IX_W + 2]
+    ox = wy * zc - wz * cy
+    oy = wz * cx - wx * zc
+    oz = wx * cy - wy * cx
+    vz = x[IX_V + 2] + r20 * ox + r21 * oy + r22 * oz
+    return best, vz, P[P_RIM_Z + ib]
+
+
+@njit(cache=True)
+def contact_height(t, x, P, MP, at, af, ac, lt, lf, lc):
+    """Height (m, n z) of the lowest point of the airframe (:func:`contact_point`)."""
+    return contact_point(t, x, P, MP, at, af, ac, lt, lf, lc)[0]
 
 
 @njit(cache=True)
@@ -298,8 +401,11 @@ def _liftoff_margin(t, x, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, xdot
 
 @njit(cache=True)
 def _event_fn(kind, t, x, P, MP, at, af, ac, lt, lf, lc):
+    """0: contact height; 1: v_z; 2: contact height + TOUCHDOWN_ARM_HEIGHT_M (touchdown not armed yet)."""
     if kind == 0:
-        return tail_height(t, x, P, MP, at, af, ac, lt, lf, lc)
+        return contact_height(t, x, P, MP, at, af, ac, lt, lf, lc)
+    if kind == 2:
+        return contact_height(t, x, P, MP, at, af, ac, lt, lf, lc) + TOUCHDOWN_ARM_HEIGHT_M
     return x[IX_V + 2]
 
 
@@ -341,6 +447,19 @@ def _locate(kind, t, x, h, g0, g1, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aer
 
 
 @njit(cache=True)
+def _touchdown(t_td, x_td, iseg, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, X_out, D_out, ev):
+    """Record the touchdown at ``t_td`` (state ``x_td``) as the last output row; returns status 1."""
+    xdot = np.empty(NX)
+    diag = np.empty(ND)
+    ev[EV_TOUCHDOWN_T] = t_td
+    X_out[iseg] = x_td
+    evaluate(t_td, x_td, u, wind_n, False, P, MP, at, af, ac, lt, lf, lc, aero_p, xdot, diag)
+    D_out[iseg] = diag
+    ev[EV_N_DONE] = iseg + 1
+    return 1
+
+
+@njit(cache=True)
 def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc, aero_p, dt_max, X_out, D_out, ev):
     """Integrate over one tick through its breakpoints, locating liftoff, apogee and touchdown.
 
@@ -356,7 +475,7 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
     wind_n : np.ndarray (3,)
         Air velocity over the tick, m/s, n.
     flags : np.ndarray int64 (FL_SIZE,)
-        ``FL_ON_PAD``, ``FL_APOGEE_ARMED`` (in/out).
+        ``FL_ON_PAD``, ``FL_APOGEE_ARMED``, ``FL_TOUCHDOWN_ARMED`` (in/out).
     P, MP, at, af, ac, lt, lf, lc, aero_p
         See :func:`evaluate`.
     dt_max : float
@@ -383,6 +502,9 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
     xdot = np.empty(NX)
     diag = np.empty(ND)
     status = 0
+    have_a = False  # za, vza hold the contact height / velocity of xa
+    za = 0.0
+    vza = 0.0
     for iseg in range(nb):
         t_seg0 = t_bp[iseg]
         t_seg1 = t_bp[iseg + 1]
@@ -419,6 +541,7 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
                     xl[IX_P + 2] = cg_from_tail(t_lift, P, MP, at, af, ac, lt, lf, lc)
                     flags[FL_ON_PAD] = 0
                     flags[FL_APOGEE_ARMED] = 1
+                    flags[FL_TOUCHDOWN_ARMED] = 0
                     ev[EV_LIFTOFF_T] = t_lift
                     if tb - t_lift > 0.0:
                         rk4_step(
@@ -426,23 +549,29 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
                         )
                     else:
                         xb[:] = xl
+                have_a = False
             else:
+                if not have_a:
+                    za, vza, _zc = contact_point(ta, xa, P, MP, at, af, ac, lt, lf, lc)
+                armed = flags[FL_TOUCHDOWN_ARMED] != 0
+                if armed and za <= 0.0 and vza < 0.0:
+                    # at or below the ground already and the lowest point moving down: touchdown now
+                    return _touchdown(ta, xa, iseg, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, X_out, D_out, ev)
                 rk4_step(ta, xa, hh, u, wind_n, False, P, MP, at, af, ac, lt, lf, lc, aero_p, xb, work)
-                zb = tail_height(tb, xb, P, MP, at, af, ac, lt, lf, lc)
-                if zb <= 0.0 and xb[IX_V + 2] < 0.0:
-                    za = tail_height(ta, xa, P, MP, at, af, ac, lt, lf, lc)
-                    if za <= 0.0:
-                        s = 0.0
-                        xb[:] = xa
-                    else:
-                        s = _locate(0, ta, xa, hh, za, zb, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, xb, work)
-                    t_td = ta + s
-                    ev[EV_TOUCHDOWN_T] = t_td
-                    X_out[iseg] = xb
-                    evaluate(t_td, xb, u, wind_n, False, P, MP, at, af, ac, lt, lf, lc, aero_p, xdot, diag)
-                    D_out[iseg] = diag
-                    ev[EV_N_DONE] = iseg + 1
-                    return 1
+                zb, vzb, _zc = contact_point(tb, xb, P, MP, at, af, ac, lt, lf, lc)
+                # touchdown: a true sign change of the contact height on the step (of height + arm margin
+                # while not armed, i.e. a hop that never cleared the margin)
+                off = 0.0 if armed else TOUCHDOWN_ARM_HEIGHT_M
+                if za + off > 0.0 and zb + off <= 0.0:
+                    kind = 0 if armed else 2
+                    s = _locate(
+                        kind, ta, xa, hh, za + off, zb + off, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, xb, work
+                    )
+                    return _touchdown(
+                        ta + s, xb, iseg, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, X_out, D_out, ev
+                    )
+                if not armed and zb > TOUCHDOWN_ARM_HEIGHT_M:
+                    flags[FL_TOUCHDOWN_ARMED] = 1
                 if flags[FL_APOGEE_ARMED] != 0 and xa[IX_V + 2] > 0.0 and xb[IX_V + 2] <= 0.0:
                     xap = np.empty(NX)
                     s = _locate(
@@ -469,6 +598,9 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
                     ev[EV_APOGEE_T] = ta + s
                     ev[EV_APOGEE_Z] = xap[IX_P + 2]
                     flags[FL_APOGEE_ARMED] = 0
+                za = zb
+                vza = vzb
+                have_a = True
             xa[:] = xb
         X_out[iseg] = xa
         evaluate(t_seg1, xa, u, wind_n, flags[FL_ON_PAD] != 0, P, MP, at, af, ac, lt, lf, lc, aero_p, xdot, diag)

@@ -33,7 +33,7 @@ from . import dynamics as dyn
 from .actuators import ActuatorTiming
 from .aero import aero_params
 from .config import VehicleConfig
-from .massprops import massprops_params
+from .massprops import mass_properties, massprops_params
 from .motor import EngMotor, load_eng
 from .sensors import BaroModel, GnssModel, ImuModel
 from .wind import WindModel
@@ -172,6 +172,23 @@ def _curve(motor: EngMotor | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     )
 
 
+def _check_pivot_below_cg(pivot_from_tail_m: float, mp: np.ndarray, ascent, landing) -> None:
+    """Raise ValueError unless the gimbal pivot is aft of every centre of mass the flight can reach.
+
+    The CG is a linear-fractional function of the two motors' remaining propellant, so its extremes over
+    the flight are at the corners (each motor full or burnt out).
+    """
+    ia = [0.0, ascent.total_impulse_ns] if ascent is not None else [0.0]
+    il = [0.0, landing.total_impulse_ns] if landing is not None else [0.0]
+    cgs = [mass_properties(a, b, mp)[1] for a in ia for b in il]
+    lo, hi = min(cgs), max(cgs)
+    if pivot_from_tail_m >= lo:
+        raise ValueError(
+            f"gimbal.pivot_from_tail_m = {pivot_from_tail_m:g} m must be below (aft of) the lowest centre of mass "
+            f"of the flight: the CG ranges over [{lo:.4f}, {hi:.4f}] m from the tail"
+        )
+
+
 class Plant:
     """The simulated vehicle.
 
@@ -232,10 +249,12 @@ class Plant:
         P[dyn.P_AERO_ON] = 1.0 if cfg.aero_enabled else 0.0
         P[dyn.P_T_IGN_A] = it.pad_hold_s if ascent is not None else math.inf
         P[dyn.P_T_IGN_L] = math.inf
+        dyn.set_contact_geometry(P, cfg.airframe)
         self._P = P
         self._MP = massprops_params(
             cfg.airframe, ascent, cfg.ascent_motor.aft_end_from_tail_m, landing, cfg.landing_motor.aft_end_from_tail_m
         )
+        _check_pivot_below_cg(cfg.gimbal.pivot_from_tail_m, self._MP, ascent, landing)
         self._at, self._af, self._ac = _curve(ascent)
         self._lt, self._lf, self._lc = _curve(landing)
         self._aero_p = np.ascontiguousarray(aero_params(cfg.airframe), dtype=np.float64)
@@ -314,6 +333,7 @@ class Plant:
         self._x = x
         self._flags[dyn.FL_ON_PAD] = 0 if airborne else 1
         self._flags[dyn.FL_APOGEE_ARMED] = 1 if airborne else 0
+        self._flags[dyn.FL_TOUCHDOWN_ARMED] = 1 if airborne else 0
         self._diag = self._evaluate(self.time_s, self._x, self._last_u)
 
     # ------------------------------------------------------------------ public API
@@ -552,6 +572,7 @@ class Plant:
 
     def _touchdown_event(self, t: float, x: np.ndarray) -> Event:
         v = x[dyn.SL_V]
+        _h, v_contact, contact_from_tail = dyn.contact_point(t, x, self._P, self._MP, *self._curves())
         speed = float(np.linalg.norm(v))
         tilt = float(tilt_angle(x[dyn.SL_Q]))
         legs = self.cfg.legs
@@ -565,6 +586,8 @@ class Plant:
             "vertical_speed_m_s": float(v[2]),
             "horizontal_speed_m_s": float(math.hypot(v[0], v[1])),
             "speed_m_s": speed,
+            "contact_vertical_speed_m_s": float(v_contact),  # of the airframe's lowest point
+            "contact_from_tail_m": float(contact_from_tail),  # where it touched (0 tail rim .. nose tip)
             "tilt_rad": tilt,
             "x_m": float(x[dyn.IX_P]),
             "y_m": float(x[dyn.IX_P + 1]),

@@ -1,0 +1,459 @@
+"""The Navigator: what every filter core needs around it (ROS-free; docs/navigation.md, "Navigator").
+
+``Navigator(cfg, core).step(tick) -> NavState`` once per lockstep tick, by the node and by the replay
+evaluation alike. Per tick the IMU and barometer samples are processed in time order (an IMU sample before
+a barometer sample of the same stamp), GNSS fixes after them:
+
+* sample checks: NaN/Inf samples are dropped without touching the state (``imu_nonfinite``,
+  ``baro_nonfinite``, ``gnss_nonfinite``); IMU samples with an accelerometer axis at or beyond the range
+  are used but counted (``imu_clipped``); IMU stamps not after the previous accepted one are dropped
+  (``imu_stale``);
+* the strapdown of each IMU sample spans the TRUE interval since the state's time (the previous accepted
+  sample, or the end of a degraded tick): a gap is integrated over its real length and counted
+  (``imu_gap`` when ``dt > 1.5 / rate``). The core's predict over ``(t_{k-1}, t_k]`` gets the mean of the
+  samples at both ends (trapezoid: second order, no latency; a first-order hold of either end would leave a
+  velocity error of ``Δf dt / 2`` after every thrust transient, ~0.07 m/s at ignition);
+* a tick without any accepted IMU sample (after alignment) is *degraded*: the state is propagated to the
+  tick time by holding the last good sample (constant specific force and rate; the covariance grows with
+  the IMU noise over the held interval) and published with mode ``"degraded"``;
+* alignment (mode ``"aligning"``) over ``pad.align_time_s`` of stationary data, then mode ``"pad"`` with
+  zero-velocity and horizontal pad-position pseudo-measurements at every tick, until liftoff is detected
+  from the accelerometer (``|f| > g + pad.liftoff_accel_margin_m_s2`` for ``pad.liftoff_samples``
+  consecutive samples), then mode ``"flight"``;
+* barometer χ² gate (``baro_gated``; after :data:`BARO_FORCE_AFTER` consecutive gated samples the next
+  one is applied without the gate, ``baro_forced``, so a filter that has drifted can recover); GNSS fixes
+  (if ``cfg.gnss.enabled``) with their latency compensated from a short history of the nominal state
+  (``gnss_gated``, ``gnss_stale``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+
+from vtvl_common.earth import G0_M_S2, earth_rate_n
+from vtvl_common.quaternion import mul, normalize, rotate_inv
+
+from .config import NavConfig
+from .interface import ERR, FilterCore, NavState, Tick
+from .measurements import baro_dpdz, baro_height
+
+__all__ = ["Navigator", "align_stationary", "PAD_HEADING_STD_RAD", "BARO_FORCE_AFTER", "COUNTER_NAMES"]
+
+PAD_HEADING_STD_RAD = 1.0e-3
+"""Std of the known pad heading (yaw is unobservable from the accelerometer; no gyrocompassing with these
+gyros). A candidate for ``NavSiteConfig``; kept here until the schema has it."""
+
+BARO_FORCE_AFTER = 25
+"""Consecutive gated barometer samples (0.5 s at 50 Hz) after which one is applied without the gate."""
+
+_PAD_Z_VAR_M2 = 1.0e4
+"""Variance given to the vertical component of the pad-position pseudo-measurement (no information: the
+CG height on the pad is not known to the nav; the barometer provides z)."""
+
+_HIST_S = 3.0
+"""Length of the nominal-state history kept for the GNSS latency compensation, s."""
+
+COUNTER_NAMES = (
+    "imu_nonfinite",
+    "imu_clipped",
+    "imu_gap",
+    "imu_stale",
+    "baro_nonfinite",
+    "baro_gated",
+    "baro_forced",
+    "gnss_nonfinite",
+    "gnss_gated",
+    "gnss_stale",
+    "degraded_ticks",
+)
+
+
+def _shortest_arc(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Unit quaternion of the shortest rotation taking unit vector ``u`` onto unit vector ``v``."""
+    c = float(np.dot(u, v))
+    if c < -1.0 + 1e-12:  # antiparallel: any perpendicular axis
+        axis = np.cross(u, [1.0, 0.0, 0.0])
+        if np.linalg.norm(axis) < 1e-6:
+            axis = np.cross(u, [0.0, 1.0, 0.0])
+        axis /= np.linalg.norm(axis)
+        return np.array([0.0, *axis])
+    return normalize(np.array([1.0 + c, *np.cross(u, v)]))
+
+
+def align_stationary(
+    mean_accel_b: np.ndarray,
+    mean_gyro_b: np.ndarray,
+    n_samples: int,
+    cfg: NavConfig,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Static alignment: levelling from gravity, yaw from the pad heading, biases, and their covariance.
+
+    Parameters
+    ----------
+    mean_accel_b : np.ndarray, shape (3,)
+        Mean specific force over the stationary period, m/s², body (``R_bn [0,0,g] + b_a``).
+    mean_gyro_b : np.ndarray, shape (3,)
+        Mean gyro over the same period, rad/s, body (``R_bn ω_ie + b_g``).
+    n_samples : int
+        Number of samples averaged.
+    cfg : NavConfig
+        Noise figures, site (latitude, heading) and bias priors.
+
+    Returns
+    -------
+    q_nb : np.ndarray, shape (4,)
+        ``q_z(ψ_pad) ⊗ q_arc(f̂_b → e_z)``: the body "up" measured by the accelerometer is put on the n z
+        axis by the shortest rotation, then yawed by the pad heading.
+    accel_bias_b : np.ndarray, shape (3,)
+        ``(|f̄| - g) f̂``: the bias component along gravity (the horizontal components are inseparable
+        from the tilt and stay at 0).
+    gyro_bias_b : np.ndarray, shape (3,)
+        ``ω̄ - R_bn ω_ie^n``.
+    P_sub : np.ndarray, shape (9, 9)
+        Covariance of ``[δθ, δb_a, δb_g]``: horizontal accelerometer bias ``δb_a`` (prior std) and tilt
+        are correlated, ``δθ_h = A δb_a`` with ``A = (1/g) [[0,-1,0],[1,0,0],[0,0,0]] R_nb`` (levelling
+        puts ``R f̄`` on the z axis, so ``g δθ × e_z = (R δb_a)_h``); plus the noise of the means.
+    """
+    g = G0_M_S2
+    n = max(int(n_samples), 1)
+    fbar = np.asarray(mean_accel_b, dtype=np.float64)
+    fnorm = float(np.linalg.norm(fbar))
+    u = fbar / fnorm
+    q_tilt = _shortest_arc(u, np.array([0.0, 0.0, 1.0]))
+    psi = cfg.site.pad_heading_rad
+    q_yaw = np.array([math.cos(0.5 * psi), 0.0, 0.0, math.sin(0.5 * psi)])
+    q = normalize(mul(q_yaw, q_tilt))
+    ba = (fnorm - g) * u
+    earth_b = rotate_inv(q, earth_rate_n(cfg.site.latitude_rad))
+    bg = np.asarray(mean_gyro_b, dtype=np.float64) - earth_b
+
+    sf = cfg.imu.accel_noise_std_m_s2 / math.sqrt(n)  # std of the mean specific force, per axis
+    sw = cfg.imu.gyro_noise_std_rad_s / math.sqrt(n)
+    sba = cfg.imu.accel_bias_prior_std_m_s2
+    uu = np.outer(u, u)
+    sig_ba = sba**2 * (np.eye(3) - uu) + sf**2 * uu
+    R = _rotmat(q)
+    L = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    A = (L @ R) / g
+    P = np.zeros((9, 9))
+    P[0:3, 0:3] = A @ sig_ba @ A.T + np.diag([(sf / g) ** 2, (sf / g) ** 2, PAD_HEADING_STD_RAD**2])
+    P[0:3, 3:6] = A @ sig_ba
+    P[3:6, 0:3] = P[0:3, 3:6].T
+    P[3:6, 3:6] = sig_ba
+    P[6:9, 6:9] = sw**2 * np.eye(3)
+    return q, ba, bg, P
+
+
+def _rotmat(q: np.ndarray) -> np.ndarray:
+    w, x, y, z = q
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _finite(*arrays) -> bool:
+    return all(bool(np.all(np.isfinite(a))) for a in arrays)
+
+
+class Navigator:
+    """Sample checks, gaps, alignment, ZUPT, liftoff detection, gating and degraded mode around a core.
+
+    Parameters
+    ----------
+    cfg : NavConfig
+        Navigation parameters.
+    core : FilterCore
+        The filter (``RIEKF``, ``EKF``, ...). It is initialised by the Navigator at the end of alignment.
+
+    Attributes
+    ----------
+    mode : str
+        ``"aligning"``, ``"pad"`` or ``"flight"`` (the published mode is ``"degraded"`` on ticks without IMU
+        data).
+    counters : dict[str, int]
+        Rejected, clipped, gated samples and gaps by kind (:data:`COUNTER_NAMES`).
+    liftoff_t_s : float or None
+        Stamp of the first IMU sample of the run that declared liftoff, s.
+    """
+
+    def __init__(self, cfg: NavConfig, core: FilterCore):
+        self.cfg = cfg
+        self.core = core
+        self.mode = "aligning"
+        self.counters: dict[str, int] = dict.fromkeys(COUNTER_NAMES, 0)
+        self.liftoff_t_s: float | None = None
+        self.initialized = False
+        self._g = G0_M_S2
+        self._earth_n = earth_rate_n(cfg.site.latitude_rad)
+        self._lift_thr = G0_M_S2 + cfg.pad.liftoff_accel_margin_m_s2
+        self._gap_dt = 1.5 / cfg.imu.rate_hz
+        self._baro_var = cfg.baro.noise_std_pa**2
+        s = cfg.site
+        self._baro_ref = (float(s.pad_altitude_m), float(s.sea_level_pressure_pa), float(s.sea_level_temperature_k))
+        # alignment accumulators
+        self._n_align = 0
+        self._sum_gyro = np.zeros(3)
+        self._sum_accel = np.zeros(3)
+        self._t_align0: float | None = None
+        self._baro_align: list[float] = []
+        # run state
+        self._t_state: float | None = None  # time the core's state refers to
+        self._t_last_imu: float | None = None
+        self._last_imu: tuple[np.ndarray, np.ndarray] | None = None
+        self._lift_run = 0
+        self._lift_run_t = 0.0
+        self._baro_gated_run = 0
+        self._omega_b = np.zeros(3)
+        self._hist: deque[tuple[float, np.ndarray, np.ndarray]] = deque()
+        self._last_t_s = 0.0
+
+    # ------------------------------------------------------------------------------------------------------
+    def step(self, tick: Tick) -> NavState:
+        """Process the samples of one tick (stamped in ``(t_{k-1}, t_k]``) and return the estimate at ``t_k``.
+
+        Parameters
+        ----------
+        tick : Tick
+            Tick time, s, and its IMU, barometer and GNSS samples.
+
+        Returns
+        -------
+        NavState
+            The estimate at the last processed instant (``t_s`` = tick time), its covariance in the common
+            coordinates, the mode and the counters.
+        """
+        events = [(float(s.t_s), 0, s) for s in tick.imu] + [(float(s.t_s), 1, s) for s in tick.baro]
+        events.sort(key=lambda e: (e[0], e[1]))  # stable; NaN stamps are caught per sample
+        n_imu = 0
+        any_lift_sample = False
+        for _, kind, s in events:
+            if kind == 0:
+                used, above = self._on_imu(s)
+                n_imu += used
+                any_lift_sample |= above
+            else:
+                self._on_baro(s)
+        degraded = False
+        if n_imu == 0 and self.initialized:
+            degraded = True
+            self.counters["degraded_ticks"] += 1
+            dt = float(tick.t_s) - self._t_state if self._t_state is not None else 0.0
+            if dt > 0.0 and self._last_imu is not None:
+                self.core.predict(dt, *self._last_imu)
+                self._t_state = float(tick.t_s)
+                self._remember()
+        if self.initialized and self.mode == "pad" and not degraded and not any_lift_sample and self._lift_run == 0:
+            self._pad_updates()
+        if self.initialized and self.cfg.gnss.enabled:
+            for s in tick.gnss:
+                self._on_gnss(s)
+        self._last_t_s = float(tick.t_s)
+        return self._nav_state(float(tick.t_s), "degraded" if degraded else self.mode)
+
+    # ------------------------------------------------------------------------------------------------------
+    def _on_imu(self, s) -> tuple[int, bool]:
+        t = float(s.t_s)
+        gyro = np.asarray(s.gyro_rad_s, dtype=np.float64)
+        accel = np.asarray(s.accel_m_s2, dtype=np.float64)
+        if not _finite(t, gyro, accel) or gyro.shape != (3,) or accel.shape != (3,):
+            self.counters["imu_nonfinite"] += 1
+            return 0, False
+        if self._t_last_imu is not None and t <= self._t_last_imu:
+            self.counters["imu_stale"] += 1
+            return 0, False
+        if np.any(np.abs(accel) >= self.cfg.imu.accel_range_m_s2):
+            self.counters["imu_clipped"] += 1
+        if self._t_last_imu is not None and t - self._t_last_imu > self._gap_dt:
+            self.counters["imu_gap"] += 1
+        self._t_last_imu = t
+        # liftoff detection from the data: on the pad the accelerometer reads g until thrust exceeds weight
+        above = float(np.linalg.norm(accel)) > self._lift_thr
+        if above:
+            if self._lift_run == 0:
+                self._lift_run_t = t
+            self._lift_run += 1
+        else:
+            self._lift_run = 0
+        lifted = self.mode in ("aligning", "pad") and self._lift_run >= self.cfg.pad.liftoff_samples
+        if not self.initialized:
+            if not above:
+                if self._t_align0 is None:
+                    self._t_align0 = t - 1.0 / self.cfg.imu.rate_hz
+                self._n_align += 1
+                self._sum_gyro += gyro
+                self._sum_accel += accel
+            span = t - self._t_align0 if self._t_align0 is not None else 0.0
+            if span >= self.cfg.pad.align_time_s - 0.5 / self.cfg.imu.rate_hz or (lifted and self._n_align > 0):
+                self._finish_alignment(t)
+                self.mode = "pad"
+            self._last_imu = (gyro, accel)
+            if lifted:
+                self._declare_liftoff()
+            return 1, above
+        dt = t - self._t_state
+        g0, a0 = self._last_imu
+        self.core.predict(dt, 0.5 * (g0 + gyro), 0.5 * (a0 + accel))  # trapezoid over (t_state, t]
+        self._t_state = t
+        self._last_imu = (gyro, accel)
+        _, _, q, _, bg = self.core.state()
+        self._omega_b = gyro - bg - rotate_inv(q, self._earth_n)
+        self._remember()
+        if lifted:
+            self._declare_liftoff()
+        return 1, above
+
+    def _declare_liftoff(self) -> None:
+        self.mode = "flight"
+        self.liftoff_t_s = self._lift_run_t
+
+    def _on_baro(self, s) -> None:
+        t = float(s.t_s)
+        p = float(s.pressure_pa)
+        if not (math.isfinite(t) and math.isfinite(p)) or p <= 0.0:
+            self.counters["baro_nonfinite"] += 1
+            return
+        if not self.initialized:
+            self._baro_align.append(p)
+            return
+        gate = self.cfg.baro.gate_chi2
+        forced = self._baro_gated_run >= BARO_FORCE_AFTER
+        res = self.core.update_baro(p, self._baro_var, math.inf if forced else gate)
+        if forced:
+            self.counters["baro_forced"] += 1
+            self._baro_gated_run = 0
+        elif not res.accepted:
+            self.counters["baro_gated"] += 1
+            self._baro_gated_run += 1
+        else:
+            self._baro_gated_run = 0
+
+    def _on_gnss(self, s) -> None:
+        t = float(s.t_s)
+        if not _finite(t, s.p_n, s.v_n, s.p_cov, s.v_cov):
+            self.counters["gnss_nonfinite"] += 1
+            return
+        hist = self._state_at(t)
+        if hist is None:
+            self.counters["gnss_stale"] += 1
+            return
+        p_then, v_then = hist
+        p_now, v_now = self.core.state()[0:2]
+        # the error dynamics are slow: the innovation w.r.t. the nominal state at the measurement instant is
+        # applied to the current error (latency compensation without re-running the filter)
+        gate = self.cfg.gnss.gate_chi2
+        r = self.core.update_position(p_now + (np.asarray(s.p_n) - p_then), np.asarray(s.p_cov), gate)
+        if not r.accepted:
+            self.counters["gnss_gated"] += 1
+        p_now, v_now = self.core.state()[0:2]
+        r = self.core.update_velocity(v_now + (np.asarray(s.v_n) - v_then), np.asarray(s.v_cov), gate)
+        if not r.accepted:
+            self.counters["gnss_gated"] += 1
+
+    def _pad_updates(self) -> None:
+        pad = self.cfg.pad
+        inf = math.inf
+        self.core.update_velocity(np.zeros(3), pad.zupt_velocity_std_m_s**2 * np.eye(3), inf)
+        p = self.core.state()[0]
+        sp2 = pad.zupt_position_std_m**2
+        self.core.update_position(np.array([0.0, 0.0, p[2]]), np.diag([sp2, sp2, _PAD_Z_VAR_M2]), inf)
+
+    # ------------------------------------------------------------------------------------------------------
+    def _finish_alignment(self, t: float) -> None:
+        cfg = self.cfg
+        n = self._n_align
+        if n > 0:
+            fbar = self._sum_accel / n
+            wbar = self._sum_gyro / n
+        else:
+            fbar = np.array([0.0, 0.0, self._g])
+            wbar = np.zeros(3)
+        q, ba, bg, P9 = align_stationary(fbar, wbar, n, cfg)
+        P = np.zeros((ERR.N, ERR.N))
+        P[ERR.TH.start :, ERR.TH.start :] = P9
+        sp = cfg.pad.zupt_position_std_m
+        if self._baro_align:
+            pa = np.asarray(self._baro_align)
+            med = float(np.median(pa))
+            keep = pa[np.abs(pa - med) <= 5.0 * cfg.baro.noise_std_pa]
+            self.counters["baro_gated"] += int(pa.size - keep.size)
+            pbar = float(np.mean(keep))
+            z0 = float(baro_height(pbar, *self._baro_ref))
+            sz = cfg.baro.noise_std_pa / math.sqrt(keep.size) / abs(float(baro_dpdz(z0, *self._baro_ref)))
+        else:
+            z0, sz = 0.0, 1.0
+        P[0:3, 0:3] = np.diag([sp**2, sp**2, sz**2])
+        P[3:6, 3:6] = cfg.pad.zupt_velocity_std_m_s**2 * np.eye(3)
+        if n == 0:  # no stationary data at all: priors
+            P[6:9, 6:9] = np.diag([0.1**2, 0.1**2, PAD_HEADING_STD_RAD**2])
+            P[6:9, 9:12] = 0.0
+            P[9:12, 6:9] = 0.0
+            P[12:15, 12:15] = cfg.imu.gyro_bias_prior_std_rad_s**2 * np.eye(3)
+        self.core.initialize(np.array([0.0, 0.0, z0]), np.zeros(3), q, ba, bg, P)
+        self.initialized = True
+        self._t_state = t
+        self._omega_b = np.zeros(3)
+        self._remember()
+
+    def _remember(self) -> None:
+        if not self.cfg.gnss.enabled:
+            return
+        p, v = self.core.state()[0:2]
+        self._hist.append((self._t_state, p, v))
+        while self._hist and self._hist[0][0] < self._t_state - _HIST_S:
+            self._hist.popleft()
+
+    def _state_at(self, t: float):
+        """Nominal ``(p, v)`` at ``t`` by linear interpolation in the history (None if outside it)."""
+        h = self._hist
+        if not h or t < h[0][0] - 1e-9:
+            return None
+        if t >= h[-1][0]:
+            return h[-1][1], h[-1][2]
+        lo, hi = 0, len(h) - 1
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if h[mid][0] <= t:
+                lo = mid
+            else:
+                hi = mid
+        t0, p0, v0 = h[lo]
+        t1, p1, v1 = h[hi]
+        a = (t - t0) / (t1 - t0) if t1 > t0 else 0.0
+        return p0 + a * (p1 - p0), v0 + a * (v1 - v0)
+
+    def _nav_state(self, t: float, mode: str) -> NavState:
+        if self.initialized:
+            p, v, q, ba, bg = self.core.state()
+            P = self.core.covariance_common()
+        else:
+            cfg = self.cfg
+            p, v, ba, bg = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+            if self._n_align > 0:
+                q = align_stationary(self._sum_accel / self._n_align, np.zeros(3), self._n_align, cfg)[0]
+            else:
+                q = np.array([1.0, 0.0, 0.0, 0.0])
+            P = np.diag(
+                [1.0] * 6
+                + [0.1**2, 0.1**2, PAD_HEADING_STD_RAD**2]
+                + [cfg.imu.accel_bias_prior_std_m_s2**2] * 3
+                + [cfg.imu.gyro_bias_prior_std_rad_s**2] * 3
+            )
+        return NavState(
+            t_s=t,
+            p_n=p,
+            v_n=v,
+            q_nb=q,
+            omega_b=self._omega_b.copy(),
+            accel_bias_b=ba,
+            gyro_bias_b=bg,
+            P=P,
+            mode=mode,
+            counters=dict(self.counters),
+        )

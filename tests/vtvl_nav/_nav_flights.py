@@ -1,0 +1,82 @@
+"""Flights generated with the plant for the navigation tests (ticks as the Navigator sees them + truth)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from vtvl_bringup.nav_tuning import nav_config
+from vtvl_nav.config import NavConfig
+from vtvl_nav.interface import BaroSample, ImuSample, Tick
+from vtvl_sim.config import VehicleConfig
+from vtvl_sim.plant import Plant
+
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "src" / "vtvl_bringup" / "config"
+
+
+@dataclass
+class Flight:
+    ticks: list[Tick]
+    t_s: np.ndarray  # (K,) tick times
+    p_n: np.ndarray  # (K, 3) truth
+    v_n: np.ndarray
+    q_nb: np.ndarray  # (K, 4)
+    events: dict[str, float]
+    gyro_bias_b: np.ndarray
+    accel_bias_b: np.ndarray
+
+
+def nav_config_for(vcfg: VehicleConfig, **overrides) -> NavConfig:
+    """The NavConfig matching the plant's sensors (what run_sil does by default), with flat overrides."""
+    return nav_config(vcfg, overrides)
+
+
+def moment_profile(t: float) -> np.ndarray:
+    """A small open-loop moment that makes the vehicle rotate during the flight (attitude motion)."""
+    return np.array([0.004 * math.sin(2 * math.pi * 1.3 * t), -0.003 * math.sin(2 * math.pi * 0.7 * t), 0.0])
+
+
+def fly(seed: int = 0, vcfg: VehicleConfig | None = None, moment=None) -> Flight:
+    vcfg = vcfg or VehicleConfig()
+    plant = Plant.from_config(vcfg, CONFIG_DIR, seed)
+    out = plant.initial_output()
+    ticks, ts, ps, vs, qs, events = [], [], [], [], [], {}
+    while True:
+        t = out.t_s
+        u = moment(t) if moment is not None else np.zeros(3)
+        out = plant.step(u, False)
+        ticks.append(
+            Tick(
+                out.t_s,
+                [ImuSample(s.t_s, s.gyro_rad_s, s.accel_m_s2) for s in out.imu],
+                [BaroSample(s.t_s, s.pressure_pa) for s in out.baro],
+            )
+        )
+        tr = out.truth
+        ts.append(tr.t_s)
+        ps.append(tr.p_n)
+        vs.append(tr.v_n)
+        qs.append(tr.q_nb)
+        for e in out.events:
+            events.setdefault(e.name, e.t_s)
+        if out.done:
+            break
+    return Flight(
+        ticks,
+        np.array(ts),
+        np.array(ps),
+        np.array(vs),
+        np.array(qs),
+        events,
+        plant.imu_model.gyro_bias_b.copy(),
+        plant.imu_model.accel_bias_b.copy(),
+    )
+
+
+@lru_cache(maxsize=8)
+def cached_flight(seed: int = 0, moving: bool = False) -> Flight:
+    return fly(seed, moment=moment_profile if moving else None)
