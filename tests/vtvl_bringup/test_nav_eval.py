@@ -118,7 +118,7 @@ def test_evaluate_bag_table_and_plots(gnss_flight, tmp_path):
     # the flight metrics are those of the errors at the ticks after liftoff (independent recomputation)
     truth = NE.bagmod.odometry_arrays(bag)
     err = compute_errors(fe.est, truth)
-    sel = (err.t_s > lift) & (err.t_s < end + nav.lockstep.tick_s - 1e-9)
+    sel = (err.t_s > lift) & (err.t_s <= end)
     assert fe.flight["n_ticks"] == sel.sum() > 40
     assert fe.flight["pos_vert_rms_m"] == pytest.approx(np.sqrt(np.mean(err.dp_n[sel, 2] ** 2)))
     assert fe.pad["n_ticks"] + fe.flight["n_ticks"] == len(err.t_s)

@@ -80,3 +80,56 @@ def fly(seed: int = 0, vcfg: VehicleConfig | None = None, moment=None) -> Flight
 @lru_cache(maxsize=8)
 def cached_flight(seed: int = 0, moving: bool = False) -> Flight:
     return fly(seed, moment=moment_profile if moving else None)
+
+
+def synthetic_pad(
+    T_s: float,
+    q0_nb: np.ndarray,
+    yaw_rate_fn=None,
+    seed: int = 0,
+    tick_s: float = 0.02,
+    imu_rate_hz: float = 200.0,
+    baro_rate_hz: float = 50.0,
+    z_m: float = 0.2,
+):
+    """Ticks of a vehicle standing on the pad (vtvl_sim's IMU and barometer models with default noise and
+    biases), optionally spinning about the n vertical at ``yaw_rate_fn(t)`` rad/s.
+
+    Returns ``(ticks, q_true(t) function, imu model)``; ``q_true(t) = q_z(ψ(t)) ⊗ q0`` with ``ψ`` the
+    integral of the yaw rate (trapezoid on a fine grid).
+    """
+    from vtvl_common.quaternion import mul, to_rotmat
+    from vtvl_common.timing import sample_times
+    from vtvl_sim.config import AtmosphereConfig, BaroConfig, ImuConfig
+    from vtvl_sim.plant import G0
+    from vtvl_sim.sensors import BaroModel, ImuModel
+
+    ss = np.random.SeedSequence(seed).spawn(2)
+    imu = ImuModel(ImuConfig(rate_hz=imu_rate_hz), AtmosphereConfig().latitude_rad, np.random.default_rng(ss[0]))
+    baro = BaroModel(BaroConfig(rate_hz=baro_rate_hz), AtmosphereConfig(), np.random.default_rng(ss[1]))
+    rate = (lambda t: 0.0) if yaw_rate_fn is None else yaw_rate_fn
+
+    def psi(t):  # exact for piecewise-constant rates on a 1 ms grid
+        n = max(int(round(t * 1000)), 1)
+        ts = np.linspace(0.0, t, n + 1)
+        r = np.array([rate(s) for s in ts])
+        return float(np.sum(0.5 * (r[1:] + r[:-1]) * np.diff(ts)))
+
+    def q_true(t):
+        a = psi(t)
+        return mul(np.array([math.cos(a / 2), 0.0, 0.0, math.sin(a / 2)]), q0_nb)
+
+    ticks = []
+    n = int(round(T_s / tick_s))
+    for k in range(1, n + 1):
+        t0, t1 = (k - 1) * tick_s, k * tick_s
+        ims = []
+        for t in sample_times(t0, t1, imu_rate_hz):
+            q = q_true(float(t))
+            R = to_rotmat(q)
+            w_b = R.T @ np.array([0.0, 0.0, rate(float(t))])
+            g, a = imu.sample(q, w_b, R.T @ np.array([0.0, 0.0, G0]))
+            ims.append(ImuSample(float(t), g, a))
+        bs = [BaroSample(float(t), baro.sample(z_m)) for t in sample_times(t0, t1, baro_rate_hz)]
+        ticks.append(Tick(t1, ims, bs))
+    return ticks, q_true, imu

@@ -196,8 +196,9 @@ def test_flight_window_from_events_and_from_truth():
     w = ev.flight_window(truth, [_Ev(2.13, "liftoff"), _Ev(3.0, "apogee"), _Ev(4.513, "touchdown")])
     assert w == (2.13, 4.513)
     masks = ev.phase_masks(t, w)
+    assert ev.phase_masks(t, (2.13, 4.52))["flight"][t > 4.51].sum() == 1  # an end on a tick keeps it
     sel = t[masks["flight"]]
-    assert sel[0] == pytest.approx(2.14) and sel[-1] == pytest.approx(4.52)  # the tick containing touchdown
+    assert sel[0] == pytest.approx(2.14) and sel[-1] == pytest.approx(4.50)  # not the tick containing touchdown
     assert t[masks["pad"]][-1] == pytest.approx(2.12)
     w2 = ev.flight_window(truth)  # truth: last stamp before motion (2.10 s, moving from 2.12 s)
     assert w2[0] == pytest.approx(2.10) and w2[1] == pytest.approx(5.0)

@@ -235,10 +235,9 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         "apogee_m": float(z.max()) if len(z) else None,
         "filters": {},
     }
-    tick_s = r["nav_cfg"].lockstep.tick_s
     for f, est in r["est"].items():
         err = compute_errors(est, truth)
-        masks = phase_masks(err.t_s, window, tick_s)
+        masks = phase_masks(err.t_s, window)
         item = {
             "flight": _jsonable(run_metrics(err, masks["flight"])),
             "pad": _jsonable(run_metrics(err, masks["pad"])),

@@ -335,14 +335,14 @@ def evaluate_bag(
     for name in filters:
         est = replay_estimates(bag, name, cfg=cfg)
         err = compute_errors(est, truth)
-        masks = phase_masks(err.t_s, window, cfg.lockstep.tick_s)
+        masks = phase_masks(err.t_s, window)
         fe = FilterEvaluation(name, est, err, run_metrics(err, masks["flight"]), run_metrics(err, masks["pad"]))
         if len(rec["t_s"]) and (res.recorded_filter in (None, name)):
             fe.recorded = compare_with_recorded(est, rec)
         res.filters[name] = fe
     if len(rec["t_s"]):
         err = compute_errors(rec, truth)
-        res.recorded = run_metrics(err, phase_masks(err.t_s, window, cfg.lockstep.tick_s)["flight"])
+        res.recorded = run_metrics(err, phase_masks(err.t_s, window)["flight"])
     return res
 
 

@@ -51,6 +51,7 @@ __all__ = [
     "dtheta_dq",
     "common_map",
     "common_map_inverse",
+    "attitude_error",
 ]
 
 NX = 16

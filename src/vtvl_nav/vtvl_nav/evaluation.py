@@ -242,13 +242,17 @@ def flight_window(
     return t_lift, t_end
 
 
-def phase_masks(t_s: np.ndarray, window: tuple[float, float], tick_s: float = 0.02) -> dict[str, np.ndarray]:
-    """``{"flight": mask, "pad": mask}`` over stamps: flight = ticks after liftoff up to the first tick at or
-    after the end (touchdown lies within that tick), pad = ticks up to liftoff."""
+def phase_masks(t_s: np.ndarray, window: tuple[float, float]) -> dict[str, np.ndarray]:
+    """``{"flight": mask, "pad": mask}`` over tick stamps: flight = ``t_liftoff < t <= t_end``, pad =
+    ``t <= t_liftoff``.
+
+    The tick that contains a touchdown is left out of the flight phase: its /truth/odom is the state at the
+    touchdown instant but stamped on the tick, while the estimate refers to the last sample before touchdown
+    — comparing them would score a stamping artefact (centimetres at 38 m/s), not the filter.
+    """
     t = np.asarray(t_s, float)
     t_lift, t_end = window
-    flight = (t > t_lift) & (t < t_end + tick_s - 1e-9)
-    return {"flight": flight, "pad": t <= t_lift}
+    return {"flight": (t > t_lift) & (t <= t_end + 1e-9), "pad": t <= t_lift}
 
 
 # -- per-run metrics ------------------------------------------------------------------------------------------
