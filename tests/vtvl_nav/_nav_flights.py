@@ -85,18 +85,17 @@ def cached_flight(seed: int = 0, moving: bool = False) -> Flight:
 def synthetic_pad(
     T_s: float,
     q0_nb: np.ndarray,
-    yaw_rate_fn=None,
+    yaw_rate_rad_s: float = 0.0,
+    spin_start_s: float = 0.0,
     seed: int = 0,
     tick_s: float = 0.02,
-    imu_rate_hz: float = 200.0,
-    baro_rate_hz: float = 50.0,
     z_m: float = 0.2,
 ):
-    """Ticks of a vehicle standing on the pad (vtvl_sim's IMU and barometer models with default noise and
-    biases), optionally spinning about the n vertical at ``yaw_rate_fn(t)`` rad/s.
+    """Ticks of a vehicle standing on the pad (vtvl_sim's IMU and barometer models, default noise and
+    biases), spinning about the n vertical at ``yaw_rate_rad_s`` from ``spin_start_s`` on.
 
-    Returns ``(ticks, q_true(t) function, imu model)``; ``q_true(t) = q_z(ψ(t)) ⊗ q0`` with ``ψ`` the
-    integral of the yaw rate (trapezoid on a fine grid).
+    Returns ``(ticks, q_true, imu)``: ``q_true(t) = q_z(ψ(t)) ⊗ q0`` with ``ψ = rate · max(0, t - start)``, and
+    the IMU model (its biases are the truth).
     """
     from vtvl_common.quaternion import mul, to_rotmat
     from vtvl_common.timing import sample_times
@@ -104,32 +103,25 @@ def synthetic_pad(
     from vtvl_sim.plant import G0
     from vtvl_sim.sensors import BaroModel, ImuModel
 
+    icfg, bcfg = ImuConfig(), BaroConfig()
     ss = np.random.SeedSequence(seed).spawn(2)
-    imu = ImuModel(ImuConfig(rate_hz=imu_rate_hz), AtmosphereConfig().latitude_rad, np.random.default_rng(ss[0]))
-    baro = BaroModel(BaroConfig(rate_hz=baro_rate_hz), AtmosphereConfig(), np.random.default_rng(ss[1]))
-    rate = (lambda t: 0.0) if yaw_rate_fn is None else yaw_rate_fn
-
-    def psi(t):  # exact for piecewise-constant rates on a 1 ms grid
-        n = max(int(round(t * 1000)), 1)
-        ts = np.linspace(0.0, t, n + 1)
-        r = np.array([rate(s) for s in ts])
-        return float(np.sum(0.5 * (r[1:] + r[:-1]) * np.diff(ts)))
+    imu = ImuModel(icfg, AtmosphereConfig().latitude_rad, np.random.default_rng(ss[0]))
+    baro = BaroModel(bcfg, AtmosphereConfig(), np.random.default_rng(ss[1]))
 
     def q_true(t):
-        a = psi(t)
+        a = yaw_rate_rad_s * max(0.0, t - spin_start_s)
         return mul(np.array([math.cos(a / 2), 0.0, 0.0, math.sin(a / 2)]), q0_nb)
 
     ticks = []
-    n = int(round(T_s / tick_s))
-    for k in range(1, n + 1):
+    for k in range(1, int(round(T_s / tick_s)) + 1):
         t0, t1 = (k - 1) * tick_s, k * tick_s
         ims = []
-        for t in sample_times(t0, t1, imu_rate_hz):
-            q = q_true(float(t))
-            R = to_rotmat(q)
-            w_b = R.T @ np.array([0.0, 0.0, rate(float(t))])
-            g, a = imu.sample(q, w_b, R.T @ np.array([0.0, 0.0, G0]))
-            ims.append(ImuSample(float(t), g, a))
-        bs = [BaroSample(float(t), baro.sample(z_m)) for t in sample_times(t0, t1, baro_rate_hz)]
+        for t in sample_times(t0, t1, icfg.rate_hz):
+            t = float(t)
+            R = to_rotmat(q_true(t))
+            r = yaw_rate_rad_s if t > spin_start_s else 0.0
+            g, a = imu.sample(q_true(t), R.T @ np.array([0.0, 0.0, r]), R.T @ np.array([0.0, 0.0, G0]))
+            ims.append(ImuSample(t, g, a))
+        bs = [BaroSample(float(t), baro.sample(z_m)) for t in sample_times(t0, t1, bcfg.rate_hz)]
         ticks.append(Tick(t1, ims, bs))
     return ticks, q_true, imu
