@@ -11,7 +11,7 @@ import numpy as np
 
 from vtvl_bringup.nav_tuning import nav_config
 from vtvl_nav.config import NavConfig
-from vtvl_nav.interface import BaroSample, ImuSample, Tick
+from vtvl_nav.interface import BaroSample, GnssSample, ImuSample, Tick
 from vtvl_sim.config import VehicleConfig
 from vtvl_sim.plant import Plant
 
@@ -54,6 +54,10 @@ def fly(seed: int = 0, vcfg: VehicleConfig | None = None, moment=None) -> Flight
                 out.t_s,
                 [ImuSample(s.t_s, s.gyro_rad_s, s.accel_m_s2) for s in out.imu],
                 [BaroSample(s.t_s, s.pressure_pa) for s in out.baro],
+                [
+                    GnssSample(s.t_s, s.p_n, plant.gnss_model.position_cov_n, s.v_n, plant.gnss_model.velocity_cov_n)
+                    for s in out.gnss
+                ],
             )
         )
         tr = out.truth
@@ -113,7 +117,7 @@ def synthetic_pad(
         return mul(np.array([math.cos(a / 2), 0.0, 0.0, math.sin(a / 2)]), q0_nb)
 
     ticks = []
-    for k in range(1, int(round(T_s / tick_s)) + 1):
+    for k in range(1, round(T_s / tick_s) + 1):
         t0, t1 = (k - 1) * tick_s, k * tick_s
         ims = []
         for t in sample_times(t0, t1, icfg.rate_hz):

@@ -4,6 +4,7 @@ determinism, covariance health and consistency over plant-generated flights."""
 from __future__ import annotations
 
 import copy
+import itertools
 import math
 from dataclasses import replace
 
@@ -44,7 +45,7 @@ def _tick_index(flight, t):
 
 def test_default_flight_meets_the_accuracy_targets_with_a_healthy_covariance():
     fl = cached_flight(0)
-    nav, states = _run(fl.ticks)
+    _, states = _run(fl.ticks)
     modes = [s.mode for s in states]
     # aligning -> pad -> flight, in that order, no degraded tick
     first_pad, first_flight = modes.index("pad"), modes.index("flight")
@@ -151,7 +152,7 @@ def test_a_gap_in_the_imu_samples_is_integrated_over_the_true_dt():
     gapped = [
         Tick(t.t_s, [s for s in t.imu if not gap[0] < s.t_s <= gap[1]], list(t.baro)) for t in ticks
     ]  # ticks inside the gap have no IMU data: degraded, propagated with the held sample
-    nav, states = _run(gapped, NavConfig())
+    _, states = _run(gapped, NavConfig())
     _, ref = _run(ticks, NavConfig())
     assert states[-1].counters["imu_gap"] == 1 and ref[-1].counters["imu_gap"] == 0
     e = log_rotvec(mul(q_true(ticks[-1].t_s), conj(states[-1].q_nb)))
@@ -172,7 +173,7 @@ def test_ticks_without_imu_are_published_degraded_with_growing_covariance():
     _, states = _run(ticks)
     assert [s.mode for s in states[k0 - 1 : k0 + 6]] == ["flight"] + ["degraded"] * 5 + ["flight"]
     tr = [np.trace(states[k].P[:9, :9]) for k in range(k0 - 1, k0 + 3)]
-    assert all(b > a for a, b in zip(tr, tr[1:]))  # grows while nothing corrects it
+    assert all(b > a for a, b in itertools.pairwise(tr))  # grows while nothing corrects it
     assert [states[k].t_s for k in range(k0, k0 + 5)] == [fl.t_s[k] for k in range(k0, k0 + 5)]
     assert states[-1].counters["degraded_ticks"] == 5
     e = _errors(fl, states)
@@ -187,7 +188,7 @@ def test_static_alignment_levels_from_gravity_and_estimates_the_gyro_bias():
     cfg = replace(NavConfig(), site=replace(NavConfig().site, pad_heading_rad=psi))
     tilt = np.array([0.035, -0.05, 0.0])  # 2.0 and 2.9 degrees: the shortest arc to the vertical
     q0 = mul(np.array([math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2)]), exp_rotvec(tilt))
-    ticks, q_true, imu = synthetic_pad(2.0, q0, seed=1)
+    ticks, _, imu = synthetic_pad(2.0, q0, seed=1)
     nav, states = _run(ticks, cfg)
     s = states[-1]
     assert s.mode == "pad" and nav.initialized
@@ -216,7 +217,7 @@ def test_static_alignment_levels_from_gravity_and_estimates_the_gyro_bias():
 
 def test_align_stationary_covariance_correlates_tilt_and_horizontal_accel_bias():
     cfg = NavConfig()
-    q, ba, bg, P = align_stationary(np.array([0.0, 0.0, G0_M_S2]), np.zeros(3), 400, cfg)
+    q, _, _, P = align_stationary(np.array([0.0, 0.0, G0_M_S2]), np.zeros(3), 400, cfg)
     np.testing.assert_allclose(q, [1.0, 0.0, 0.0, 0.0], atol=1e-15)
     # upright: δθ_x = -δb_a,y / g, δθ_y = δb_a,x / g -> correlation -1 and +1
     corr = P[0:3, 3:6] / np.sqrt(np.outer(np.diag(P)[0:3], np.diag(P)[3:6]))
@@ -256,3 +257,37 @@ def test_nees_is_consistent_over_monte_carlo_flights():
     inside = np.mean((anees > lo) & (anees < hi))
     assert inside >= 0.8
     assert lo < anees.mean() < hi
+
+
+def test_gnss_fixes_with_latency_bound_the_horizontal_errors():
+    v = VehicleConfig()
+    v = replace(v, gnss=replace(v.gnss, enabled=True))
+    fl = fly(0, v)
+    res = {}
+    for enabled in (True, False):
+        cfg = nav_config_for(v, **{"gnss.enabled": enabled})
+        _, states = _run(fl.ticks, cfg)
+        e = _errors(fl, states)
+        k = [i for i, s in enumerate(states) if s.mode == "flight"]
+        res[enabled] = (np.sqrt(np.mean(e[k, 0:2] ** 2)), np.sqrt(np.mean(e[k, 3:5] ** 2)), states[-1].counters)
+    assert res[True][2]["gnss_gated"] == 0
+    assert res[True][2]["gnss_stale"] <= 1  # the first fix can predate the alignment
+    # the fixes (1.5 m, 0.1 m/s, 0.1 s late) make the horizontal drift observable
+    assert res[True][0] < 0.5 * res[False][0] and res[True][1] < 0.5 * res[False][1]
+    assert res[True][1] < 0.1  # well inside the fix noise: the latency is compensated
+
+
+def test_liftoff_during_the_alignment_ends_it_with_the_data_so_far():
+    v = VehicleConfig()
+    v = replace(v, integration=replace(v.integration, pad_hold_s=0.6))  # shorter than pad.align_time_s
+    fl = fly(0, v)
+    nav, states = _run(fl.ticks, nav_config_for(v))
+    modes = [s.mode for s in states]
+    assert "pad" not in modes[modes.index("flight") :] and nav.initialized
+    assert fl.events["liftoff"] <= nav.liftoff_t_s <= fl.events["liftoff"] + 5 / CFG.imu.rate_hz
+    e = _errors(fl, states)
+    k = [i for i, m in enumerate(modes) if m == "flight"]
+    assert np.sqrt(np.mean(np.sum(e[k, 6:9] ** 2, axis=1))) * DEG < 1.0
+    assert np.sqrt(np.mean(e[k, 2] ** 2)) < 0.5
+    for i in k:
+        np.linalg.cholesky(states[i].P)

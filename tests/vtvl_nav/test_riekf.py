@@ -175,7 +175,7 @@ def test_gate_rejects_large_innovations_without_touching_the_state():
     P = _spd(rng)
     core = _core_with(P, x)
     Rm = 0.01 * np.eye(3)
-    z = x[0:3] + [0.0, 0.0, 50.0]
+    z = x[0:3] + np.array([0.0, 0.0, 50.0])
     S = P[0:3, 0:3] + Rm
     y = z - x[0:3]
     res = core.update_position(z, Rm, 25.0)

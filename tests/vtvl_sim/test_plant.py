@@ -173,7 +173,7 @@ def test_sensor_sample_instants_and_pad_accelerometer():
     np.testing.assert_allclose([s.t_s for s in baro], np.arange(1, 101) / 50.0, atol=1e-12)
     acc = np.array([s.accel_m_s2 for s in imu])
     sd = cfg.imu.accel_noise_std_m_s2
-    expect = np.array([0.0, 0.0, G0]) + np.array(cfg.imu.accel_bias_m_s2)
+    expect = np.array([0.0, 0.0, G0]) + plant.imu_model.accel_bias_b  # fixed + this run's turn-on bias
     assert np.all(np.abs(acc.mean(axis=0) - expect) < 5 * sd / np.sqrt(len(acc)))
 
 

@@ -72,7 +72,12 @@ def test_earth_rate_at_the_pole_is_the_papers_eq84():
 
 
 def test_imu_noise_std_and_bias_match_configuration():
-    cfg = ImuConfig()
+    cfg = ImuConfig(
+        gyro_bias_rad_s=(0.002, -0.001, 0.0015),
+        gyro_bias_turn_on_std_rad_s=0.0,
+        accel_bias_m_s2=(0.03, -0.02, 0.04),
+        accel_bias_turn_on_std_m_s2=0.0,
+    )
     lat = math.radians(52.0)
     imu = ImuModel(cfg, lat, np.random.default_rng(11))
     n = 40_000
@@ -92,7 +97,7 @@ def test_gyro_at_rest_reads_earth_rate():
     """Low-noise, bias-free gyro upright on the pad: the mean is the earth rate (eq. 83), resolvable at 1000 sigma."""
     lat = math.radians(52.0)
     std = 1e-6
-    cfg = ImuConfig(gyro_noise_std_rad_s=std, gyro_bias_rad_s=(0.0, 0.0, 0.0))
+    cfg = ImuConfig(gyro_noise_std_rad_s=std, gyro_bias_rad_s=(0.0, 0.0, 0.0), gyro_bias_turn_on_std_rad_s=0.0)
     gyro, _ = run_imu(ImuModel(cfg, lat, np.random.default_rng(3)), 5000)
     expected = EARTH_RATE_RAD_S * np.array([0.0, math.cos(lat), math.sin(lat)])  # upright: body = ENU
     assert_mean(gyro, expected, std)
@@ -100,7 +105,7 @@ def test_gyro_at_rest_reads_earth_rate():
 
 
 def test_accelerometer_at_rest_reads_plus_g_along_body_z():
-    cfg = ImuConfig(accel_bias_m_s2=(0.0, 0.0, 0.0))
+    cfg = ImuConfig(accel_bias_m_s2=(0.0, 0.0, 0.0), accel_bias_turn_on_std_m_s2=0.0)
     _, accel = run_imu(ImuModel(cfg, 0.5, np.random.default_rng(5)), 20_000)
     assert_mean(accel, np.array([0.0, 0.0, G]), cfg.accel_noise_std_m_s2)
 
@@ -111,8 +116,10 @@ def test_rotated_attitude_rotates_earth_rate():
     cfg = ImuConfig(
         gyro_noise_std_rad_s=0.0,
         gyro_bias_rad_s=(0.0, 0.0, 0.0),
+        gyro_bias_turn_on_std_rad_s=0.0,
         accel_noise_std_m_s2=0.0,
         accel_bias_m_s2=(0.0, 0.0, 0.0),
+        accel_bias_turn_on_std_m_s2=0.0,
     )
     imu = ImuModel(cfg, lat, np.random.default_rng(0))
     # +90 deg about body x: body y points up (n z), body z points south (-n y)
@@ -130,7 +137,7 @@ def test_rotated_attitude_rotates_earth_rate():
 
 def test_arbitrary_attitude_preserves_earth_rate_geometry():
     lat = math.radians(-33.0)
-    cfg = ImuConfig(gyro_noise_std_rad_s=0.0, gyro_bias_rad_s=(0.0, 0.0, 0.0))
+    cfg = ImuConfig(gyro_noise_std_rad_s=0.0, gyro_bias_rad_s=(0.0, 0.0, 0.0), gyro_bias_turn_on_std_rad_s=0.0)
     imu = ImuModel(cfg, lat, np.random.default_rng(0))
     rng = np.random.default_rng(99)
     for _ in range(50):

@@ -39,12 +39,12 @@ vtvl_sim:
     imu:
       rate_hz: 200.0                                 # [Hz] [1, 2000]: IMU sample rate (a divisor of the sim's 1/tick_s * k grid is not required)
       gyro_noise_std_rad_s: 0.003                    # [rad/s] [0, 1]: white noise standard deviation per gyro sample
-      gyro_bias_rad_s: [0.002, -0.001, 0.0015]       # [rad/s] [-1, 1]: constant gyro bias (fixed part), body axes
-      gyro_bias_turn_on_std_rad_s: 0.0               # [rad/s] [0, 1]: per-run random turn-on gyro bias standard deviation (drawn from the seed)
+      gyro_bias_rad_s: [0.0, 0.0, 0.0]                # [rad/s] [-1, 1]: constant gyro bias (fixed part), body axes
+      gyro_bias_turn_on_std_rad_s: 0.002             # [rad/s] [0, 1]: per-run random turn-on gyro bias standard deviation (drawn from the seed)
       gyro_range_rad_s: 34.9                         # [rad/s] [0.1, 1000]: gyro saturation (|omega| clipped per axis)
       accel_noise_std_m_s2: 0.05                     # [m/s^2] [0, 10]: white noise standard deviation per accelerometer sample
-      accel_bias_m_s2: [0.03, -0.02, 0.04]           # [m/s^2] [-5, 5]: constant accelerometer bias (fixed part), body axes
-      accel_bias_turn_on_std_m_s2: 0.0               # [m/s^2] [0, 5]: per-run random turn-on accelerometer bias standard deviation
+      accel_bias_m_s2: [0.0, 0.0, 0.0]                # [m/s^2] [-5, 5]: constant accelerometer bias (fixed part), body axes
+      accel_bias_turn_on_std_m_s2: 0.03              # [m/s^2] [0, 5]: per-run random turn-on accelerometer bias standard deviation
       accel_range_m_s2: 156.9                        # [m/s^2] [1, 2000]: accelerometer range (each axis clipped to +-range)
     baro:
       rate_hz: 50.0                                  # [Hz] [1, 1000]: barometer sample rate

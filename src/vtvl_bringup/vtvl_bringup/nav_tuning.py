@@ -4,6 +4,7 @@ keys of the result."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from vtvl_common.params import from_flat
@@ -14,7 +15,13 @@ from vtvl_sim.config import VehicleConfig
 def nav_config(vehicle: VehicleConfig, overrides: dict[str, Any] | None = None, source: str = "--nav-set") -> NavConfig:
     """The NavConfig matching ``vehicle``'s IMU, barometer, GNSS, site and tick, with ``overrides`` applied."""
     v = vehicle
+    # the bias prior covers what the vehicle's IMU can have: its fixed part (rms over axes) and its
+    # per-run turn-on spread, so that over a Monte Carlo the true biases are draws from the filter's prior
+    gb = math.sqrt(sum(b * b for b in v.imu.gyro_bias_rad_s) / 3 + v.imu.gyro_bias_turn_on_std_rad_s**2)
+    ab = math.sqrt(sum(b * b for b in v.imu.accel_bias_m_s2) / 3 + v.imu.accel_bias_turn_on_std_m_s2**2)
     flat: dict[str, Any] = {
+        "imu.gyro_bias_prior_std_rad_s": max(gb, 1e-6),
+        "imu.accel_bias_prior_std_m_s2": max(ab, 1e-5),
         "imu.rate_hz": v.imu.rate_hz,
         "imu.gyro_noise_std_rad_s": max(v.imu.gyro_noise_std_rad_s, 1e-7),
         "imu.accel_noise_std_m_s2": max(v.imu.accel_noise_std_m_s2, 1e-6),

@@ -17,7 +17,7 @@ from vtvl_common.earth import G0_M_S2, earth_rate_n
 from vtvl_common.timing import sample_times
 
 from .config import NavConfig
-from .interface import ERR, BaroSample, FilterCore, ImuSample, Tick
+from .interface import BaroSample, FilterCore, ImuSample, Tick
 from .measurements import baro_pressure
 from .navigator import Navigator
 
@@ -114,7 +114,7 @@ def bench_core(make_core: Callable[[NavConfig], FilterCore], cfg: NavConfig | No
         core.update_position(np.zeros(3), cov, math.inf)
 
     out["position_update_us"] = _per_call_us(pos, n) - init_us
-    n_ticks = max(int(round(cfg.pad.align_time_s / cfg.lockstep.tick_s)) + 10, 200)
+    n_ticks = max(round(cfg.pad.align_time_s / cfg.lockstep.tick_s) + 10, 200)
     ticks = synthetic_ticks(cfg, n_ticks)
     Navigator(cfg, make_core(cfg)).step(ticks[0])  # warm-up
     nav = Navigator(cfg, make_core(cfg))

@@ -32,6 +32,7 @@ import math
 from collections import deque
 
 import numpy as np
+from numba import njit
 
 from vtvl_common.earth import G0_M_S2, earth_rate_n
 from vtvl_common.quaternion import mul, normalize, rotate_inv
@@ -162,6 +163,21 @@ def _finite(*arrays) -> bool:
     return all(bool(np.all(np.isfinite(a))) for a in arrays)
 
 
+@njit(cache=True)
+def _imu_check(gyro, accel, accel_range):
+    """``(finite, clipped, |accel|)`` of one IMU sample in one pass."""
+    finite = True
+    clipped = False
+    s = 0.0
+    for i in range(3):
+        if not (math.isfinite(gyro[i]) and math.isfinite(accel[i])):
+            finite = False
+        if abs(accel[i]) >= accel_range:
+            clipped = True
+        s += accel[i] * accel[i]
+    return finite, clipped, math.sqrt(s)
+
+
 class Navigator:
     """Sample checks, gaps, alignment, ZUPT, liftoff detection, gating and degraded mode around a core.
 
@@ -211,6 +227,7 @@ class Navigator:
         self._lift_run_t = 0.0
         self._baro_gated_run = 0
         self._omega_b = np.zeros(3)
+        self._omega_stale = False
         self._hist: deque[tuple[float, np.ndarray, np.ndarray]] = deque()
         self._last_t_s = 0.0
 
@@ -262,19 +279,23 @@ class Navigator:
         t = float(s.t_s)
         gyro = np.asarray(s.gyro_rad_s, dtype=np.float64)
         accel = np.asarray(s.accel_m_s2, dtype=np.float64)
-        if not _finite(t, gyro, accel) or gyro.shape != (3,) or accel.shape != (3,):
+        if gyro.shape != (3,) or accel.shape != (3,):
+            self.counters["imu_nonfinite"] += 1
+            return 0, False
+        finite, clipped, fnorm = _imu_check(gyro, accel, self.cfg.imu.accel_range_m_s2)
+        if not (finite and math.isfinite(t)):
             self.counters["imu_nonfinite"] += 1
             return 0, False
         if self._t_last_imu is not None and t <= self._t_last_imu:
             self.counters["imu_stale"] += 1
             return 0, False
-        if np.any(np.abs(accel) >= self.cfg.imu.accel_range_m_s2):
+        if clipped:
             self.counters["imu_clipped"] += 1
         if self._t_last_imu is not None and t - self._t_last_imu > self._gap_dt:
             self.counters["imu_gap"] += 1
         self._t_last_imu = t
         # liftoff detection from the data: on the pad the accelerometer reads g until thrust exceeds weight
-        above = float(np.linalg.norm(accel)) > self._lift_thr
+        above = fnorm > self._lift_thr
         if above:
             if self._lift_run == 0:
                 self._lift_run_t = t
@@ -290,7 +311,7 @@ class Navigator:
                 self._sum_gyro += gyro
                 self._sum_accel += accel
             span = t - self._t_align0 if self._t_align0 is not None else 0.0
-            if span >= self.cfg.pad.align_time_s - 0.5 / self.cfg.imu.rate_hz or (lifted and self._n_align > 0):
+            if span >= self.cfg.pad.align_time_s - 0.5 / self.cfg.imu.rate_hz or lifted:
                 self._finish_alignment(t)
                 self.mode = "pad"
             self._last_imu = (gyro, accel)
@@ -302,8 +323,7 @@ class Navigator:
         self.core.predict(dt, 0.5 * (g0 + gyro), 0.5 * (a0 + accel))  # trapezoid over (t_state, t]
         self._t_state = t
         self._last_imu = (gyro, accel)
-        _, _, q, _, bg = self.core.state()
-        self._omega_b = gyro - bg - rotate_inv(q, self._earth_n)
+        self._omega_stale = True
         self._remember()
         if lifted:
             self._declare_liftoff()
@@ -431,6 +451,9 @@ class Navigator:
     def _nav_state(self, t: float, mode: str) -> NavState:
         if self.initialized:
             p, v, q, ba, bg = self.core.state()
+            if self._omega_stale:  # compensated rate of the latest sample with the current bias estimate
+                self._omega_b = self._last_imu[0] - bg - rotate_inv(q, self._earth_n)
+                self._omega_stale = False
             P = self.core.covariance_common()
         else:
             cfg = self.cfg

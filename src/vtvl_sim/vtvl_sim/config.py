@@ -123,21 +123,19 @@ class ImuConfig:
         200.0, "Hz", 1.0, 2000.0, "IMU sample rate (a divisor of the sim's 1/tick_s * k grid is not required)"
     )
     gyro_noise_std_rad_s: float = spec(0.003, "rad/s", 0.0, 1.0, "white noise standard deviation per gyro sample")
-    gyro_bias_rad_s: tuple = spec(
-        (0.002, -0.001, 0.0015), "rad/s", -1.0, 1.0, "constant gyro bias (fixed part), body axes"
-    )
+    gyro_bias_rad_s: tuple = spec((0.0, 0.0, 0.0), "rad/s", -1.0, 1.0, "constant gyro bias (fixed part), body axes")
     gyro_bias_turn_on_std_rad_s: float = spec(
-        0.0, "rad/s", 0.0, 1.0, "per-run random turn-on gyro bias standard deviation (drawn from the seed)"
+        0.002, "rad/s", 0.0, 1.0, "per-run random turn-on gyro bias standard deviation (drawn from the seed)"
     )
     gyro_range_rad_s: float = spec(34.9, "rad/s", 0.1, 1000.0, "gyro saturation (|omega| clipped per axis)")
     accel_noise_std_m_s2: float = spec(
         0.05, "m/s^2", 0.0, 10.0, "white noise standard deviation per accelerometer sample"
     )
     accel_bias_m_s2: tuple = spec(
-        (0.03, -0.02, 0.04), "m/s^2", -5.0, 5.0, "constant accelerometer bias (fixed part), body axes"
+        (0.0, 0.0, 0.0), "m/s^2", -5.0, 5.0, "constant accelerometer bias (fixed part), body axes"
     )
     accel_bias_turn_on_std_m_s2: float = spec(
-        0.0, "m/s^2", 0.0, 5.0, "per-run random turn-on accelerometer bias standard deviation"
+        0.03, "m/s^2", 0.0, 5.0, "per-run random turn-on accelerometer bias standard deviation"
     )
     accel_range_m_s2: float = spec(156.9, "m/s^2", 1.0, 2000.0, "accelerometer range (each axis clipped to +-range)")
 
