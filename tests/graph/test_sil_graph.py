@@ -207,3 +207,33 @@ def test_signal_mid_run_leaves_no_process_and_a_readable_bag(tmp_path, sig, code
     _no_survivors(s)
     counts = bagmod.message_counts(bag)
     assert counts.get("/clock", 0) > 10 and counts.get("/truth/odom", 0) > 10
+
+
+@pytest.mark.parametrize("nav", ["riekf", "ekf"])
+def test_nav_node_publishes_every_tick_and_equals_the_replay_evaluation(tmp_path, nav):
+    from vtvl_bringup import nav_eval
+
+    rc, s = _run(tmp_path, nav, seed=5, overrides={"integration.max_time_s": 6.0, "gnss.enabled": True}, nav=nav)
+    assert rc == 0, sil.format_summary(s)
+    assert not s["faults"]
+    counts = bagmod.message_counts(s["bag"])
+    assert counts["/nav/odom"] == counts["/clock"] == s["published"]["/clock"]  # every tick, the final one too
+    assert counts["/gnss/fix"] > 0 and counts["/nav/imu_bias"] == counts["/nav/odom"]
+    rec = nav_eval.recorded_estimates(s["bag"])
+    est = nav_eval.replay_estimates(s["bag"], nav)
+    diff = nav_eval.compare_with_recorded(est, rec)
+    assert diff["n_common"] == counts["/nav/odom"]
+    np.testing.assert_array_equal(est["p_n"], rec["p_n"])  # the node and the replay ran the same core
+    np.testing.assert_array_equal(est["q_nb"], rec["q_nb"])  # on the same ticks: bit-identical
+    assert nav_eval.recorded_filter_name(s["bag"]) == nav
+    # and the estimate is a real one: it follows the truth
+    odo = bagmod.odometry_arrays(s["bag"])
+    assert np.max(np.abs(rec["p_n"][:, 2] - odo["p_n"][:, 2])) < 1.0
+    _no_survivors(s)
+
+
+def test_truth_nav_passes_the_truth_through(tmp_path):
+    rc, s = _run(tmp_path, "truthnav", overrides=SHORT, nav="truth")
+    assert rc == 0, sil.format_summary(s)
+    a, b = _raw(Path(s["bag"]), "/truth/odom"), _raw(Path(s["bag"]), "/nav/odom")
+    assert a == b

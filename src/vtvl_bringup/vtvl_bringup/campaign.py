@@ -13,9 +13,11 @@ Runs are independent tasks on a :class:`concurrent.futures.Executor`: a process 
 ``distributed`` cluster (``scheduler=ADDRESS``; ``"local"`` starts a local cluster). The seed belongs to the
 run, not to the worker, so the results do not depend on the number or kind of workers.
 
-Scenarios (:data:`SCENARIOS`): ``default`` — the shipped vehicle, ballistic (straight up and down); ``excited``
-— wind 4 m/s, turbulence 0.8 m/s and an open-loop moment sweep u = (0.004, −0.003, 0.0005) N·m ·
-sin(2π·1.3 Hz·t) for attitude motion; each also ``+gnss`` with the receiver on.
+Scenarios (:data:`SCENARIOS`): ``default`` — the shipped vehicle, ballistic (straight up and down);
+``excited`` — an open-loop moment sweep u = (0.004, −0.003, 0.0005) N·m · sin(2π·1.3 Hz·t) for attitude
+motion, aerodynamics off (without a controller the unstable finless airframe would tumble); each also
+``+gnss`` with the receiver on; ``tumble`` — the sweep with wind 4 m/s, turbulence 0.8 m/s and
+aerodynamics on: the uncontrolled vehicle tumbles (a stress test, rates up to ~13 rad/s).
 """
 
 from __future__ import annotations
@@ -76,13 +78,13 @@ class Scenario:
 SCENARIOS: dict[str, Scenario] = {
     "default": Scenario("default"),
     "default+gnss": Scenario("default+gnss", {"gnss.enabled": True}),
-    "excited": Scenario(
-        "excited", {"wind.speed_m_s": 4.0, "wind.turbulence_intensity_m_s": 0.8}, dict(EXCITED_OPEN_LOOP)
-    ),
-    "excited+gnss": Scenario(
-        "excited+gnss",
-        {"wind.speed_m_s": 4.0, "wind.turbulence_intensity_m_s": 0.8, "gnss.enabled": True},
-        dict(EXCITED_OPEN_LOOP),
+    # attitude motion without a controller: the finless airframe is aerodynamically unstable and tumbles
+    # at the slightest tilt, so this one flies with aerodynamics off (the sweep tilts it up to ~16 deg)
+    "excited": Scenario("excited", {"aero_enabled": False}, dict(EXCITED_OPEN_LOOP)),
+    "excited+gnss": Scenario("excited+gnss", {"aero_enabled": False, "gnss.enabled": True}, dict(EXCITED_OPEN_LOOP)),
+    # stress test: wind, turbulence and the sweep with aerodynamics on -> the uncontrolled vehicle tumbles
+    "tumble": Scenario(
+        "tumble", {"wind.speed_m_s": 4.0, "wind.turbulence_intensity_m_s": 0.8}, dict(EXCITED_OPEN_LOOP)
     ),
 }
 
@@ -300,7 +302,7 @@ def run_campaign(
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(specs), unit="run", desc="nav campaign")
+        bar = tqdm(total=len(specs), unit="run", desc="nav campaign", disable=None)  # off when not a terminal
     try:
         if executor is None and workers == 0 and not scheduler:
             for sp in specs:

@@ -119,8 +119,9 @@ class FilterCore(Protocol):
         """Set the nominal state and its covariance (given in the common error coordinates)."""
 
     def predict(self, dt_s: float, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray) -> None:
-        """Strapdown propagation over ``dt_s`` with one IMU sample (earth-rate compensated), and the
-        covariance propagation with the IMU noise and bias random walk over the true ``dt_s``."""
+        """Strapdown propagation over ``dt_s`` (earth-rate compensated) with the interval's IMU input — the
+        Navigator passes the mean of the two samples bounding the interval (trapezoid) — and the covariance
+        propagation with the IMU noise and bias random walk over the true ``dt_s``."""
 
     def update_baro(self, pressure_pa: float, variance_pa2: float, gate_chi2: float) -> UpdateResult:
         """Barometer update, eq. 86 (Joseph form); skipped when NIS > gate."""
