@@ -43,14 +43,14 @@ def plant_rtf(repeat: int = 5, aero: bool = True) -> dict[str, float]:
     }
 
 
-def graph_rtf(controller: str = "none", record: bool = True, repeat: int = 3) -> dict[str, float]:
+def graph_rtf(controller: str = "none", record: bool = True, repeat: int = 3, nav: str = "none") -> dict[str, float]:
     """A ballistic flight through the graph (separate processes over DDS)."""
     loop, total = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeat):
             rc, s = sil.run(
                 sil.SilOptions(
-                    seed=i, controller=controller, record=record, progress=False, run_dir=Path(tmp) / f"run{i}"
+                    seed=i, controller=controller, nav=nav, record=record, progress=False, run_dir=Path(tmp) / f"run{i}"
                 )
             )
             if rc != 0:
