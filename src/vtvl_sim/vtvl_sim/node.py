@@ -25,13 +25,14 @@ from vtvl_common.geodesy import enu_to_geodetic
 from vtvl_common.lockstep import Barrier
 from vtvl_common.params import ConfigError
 from vtvl_common.ros import conversions as cv
+from vtvl_common.ros.graph import parse_counts, wait_connected
 from vtvl_common.ros.params import declare_schema, read_schema
 from vtvl_common.ros.qos import LOCKSTEP_QOS
 from vtvl_sim.config import SimRunConfig, VehicleConfig
 from vtvl_sim.plant import Plant
 from vtvl_sim.summary import FlightSummary
+from vtvl_sim.tick_inputs import CMD, MOTOR, NAV, resolve_inputs
 
-CMD, MOTOR, NAV = "/control/cmd", "/guidance/motor", "/nav/odom"
 EXIT_CONFIG, EXIT_GRAPH, EXIT_ABORT = 2, 3, 4
 
 
@@ -126,25 +127,17 @@ class SimNode(Node):
             self.get_logger().warning(f"{name}: {message}")
 
     def _wait_for_graph(self) -> bool:
-        want = {}
-        for item in filter(None, (s.strip() for s in self.run_cfg.wait_subscribers.split(","))):
-            topic, _, n = item.partition("=")
-            want[topic.strip()] = int(n or 1)
-        topic_pub = {p.topic_name: p for p in self.pub.values()}
-        subs = {s.topic_name: s for s in self.subs}
-
-        def connected() -> bool:
-            ok = all(topic_pub[t].get_subscription_count() >= n for t, n in want.items() if t in topic_pub)
-            return ok and all(subs[t].get_publisher_count() >= 1 for t in self.barrier.inputs)
-
-        if self._spin_until(connected, self.run_cfg.start_timeout_s):
-            return True
-        state = [
-            f"{t}: {topic_pub[t].get_subscription_count()}/{n} subscribers" for t, n in want.items() if t in topic_pub
-        ]
-        state += [f"{t}: {subs[t].get_publisher_count()} publishers" for t in self.barrier.inputs]
-        self.get_logger().error(f"graph did not connect within {self.run_cfg.start_timeout_s} s: {'; '.join(state)}")
-        return False
+        err = wait_connected(
+            self._spin_until,
+            self.pub.values(),
+            self.subs,
+            parse_counts(self.run_cfg.wait_subscribers),
+            self.barrier.inputs,
+            self.run_cfg.start_timeout_s,
+        )
+        if err:
+            self.get_logger().error(err)
+        return err is None
 
     # -- main loop -------------------------------------------------------------------------------------
     def run(self) -> int:
@@ -152,12 +145,6 @@ class SimNode(Node):
         config_dir = Path(rc.config_dir) if rc.config_dir else Path.cwd()
         plant = Plant.from_config(self.cfg, config_dir, rc.seed)
         self.summary = FlightSummary(self.cfg)
-        if unknown := [
-            t
-            for t in self.run_cfg.wait_subscribers.split(",")
-            if t and t.partition("=")[0] not in {p.topic_name for p in self.pub.values()}
-        ]:
-            self.get_logger().warning(f"wait_subscribers names topics the sim does not publish: {unknown}")
         if not self._wait_for_graph():
             return EXIT_GRAPH
         wall0 = time.monotonic()
@@ -214,41 +201,16 @@ class SimNode(Node):
 
     def _inputs(self, t_ns: int, fire: bool) -> tuple[np.ndarray, bool, bool]:
         """Wait for tick ``t_ns``'s inputs; returns (moment command, fire latch, keep going)."""
-        rc = self.run_cfg
-        b = self.barrier
-        if rc.realtime:
-            self._spin_until(lambda: b.ready(t_ns), self.cfg.integration.tick_s)
-        elif not self._spin_until(lambda: b.ready(t_ns), rc.lockstep_timeout_s):
-            newly = b.mark_lost(b.missing(t_ns))
-            for topic in newly:
-                self._event(
-                    t_ns,
-                    "fault",
-                    f"lockstep timeout: no {topic} stamped {t_ns * 1e-9:.3f} s within "
-                    f"{rc.lockstep_timeout_s} s; safe command applied",
-                    {"kind": "lockstep_timeout", "topic": topic},
-                    level=1,
-                )
-            if rc.on_timeout == "abort":
-                return np.zeros(3), fire, False
-        values, recovered = b.take(t_ns)
-        for topic in recovered:
-            self._event(t_ns, "fault_cleared", f"{topic} is back", {"kind": "lockstep_recovered", "topic": topic})
-        cmd = values.get(CMD)
-        if cmd is None:
-            cmd = np.zeros(3)  # safe command: zero gimbal, zero wheel torque
-        elif not np.all(np.isfinite(cmd)):
-            self._event(
-                t_ns,
-                "fault",
-                f"non-finite /control/cmd {cmd.tolist()}; safe command applied",
-                {"kind": "bad_command"},
-                level=1,
-            )
-            cmd = np.zeros(3)
-        if values.get(MOTOR):
-            fire = True
-        return cmd, fire, True
+        rc, b = self.run_cfg, self.barrier
+        wait_s = self.cfg.integration.tick_s if rc.realtime else rc.lockstep_timeout_s
+        arrived = self._spin_until(lambda: b.ready(t_ns), wait_s)
+        timed_out = not arrived and not rc.realtime
+        cmd, fire, events, ok = resolve_inputs(
+            b, t_ns, timed_out, rc.lockstep_timeout_s, rc.on_timeout == "abort", fire
+        )
+        for ev in events:
+            self._event(ev.t_ns, ev.name, ev.message, ev.values, ev.level)
+        return cmd, fire, ok
 
 
 def main(args: list[str] | None = None) -> None:

@@ -1,0 +1,83 @@
+"""What the sim applies for tick k, given what arrived (ROS-free; the sim node's lockstep policy).
+
+A missing input past the timeout is a fault: the safe command (zero gimbal, zero wheel torque, no new
+landing-motor fire) is applied, the input is marked lost (not awaited again until it is back), and the
+run goes on or ends per ``on_timeout``. A non-finite moment command is refused the same way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vtvl_common.lockstep import Barrier
+
+__all__ = ["CMD", "MOTOR", "NAV", "FaultEvent", "resolve_inputs"]
+
+CMD, MOTOR, NAV = "/control/cmd", "/guidance/motor", "/nav/odom"
+WARN, ERROR = 1, 2
+
+
+@dataclass
+class FaultEvent:
+    """An event for /vehicle/events (level 1 = fault the run survives)."""
+
+    t_ns: int
+    name: str
+    message: str
+    values: dict[str, str] = field(default_factory=dict)
+    level: int = 0
+
+
+def resolve_inputs(
+    barrier: Barrier, t_ns: int, timed_out: bool, timeout_s: float, abort_on_timeout: bool, fire: bool
+) -> tuple[np.ndarray, bool, list[FaultEvent], bool]:
+    """The command for tick ``t_ns``.
+
+    Returns
+    -------
+    cmd : np.ndarray (3,)
+        Body moment command, N m (zeros when missing or refused).
+    fire : bool
+        Landing-motor fire latch (once set it stays set).
+    events : list of FaultEvent
+        Faults and recoveries to publish.
+    keep_going : bool
+        False when a timeout ends the run (``abort_on_timeout``).
+    """
+    events: list[FaultEvent] = []
+    if timed_out:
+        for topic in barrier.mark_lost(barrier.missing(t_ns)):
+            events.append(
+                FaultEvent(
+                    t_ns,
+                    "fault",
+                    f"lockstep timeout: no {topic} stamped {t_ns * 1e-9:.3f} s within "
+                    f"{timeout_s} s; safe command applied",
+                    {"kind": "lockstep_timeout", "topic": topic},
+                    WARN,
+                )
+            )
+        if abort_on_timeout:
+            return np.zeros(3), fire, events, False
+    values, recovered = barrier.take(t_ns)
+    for topic in recovered:
+        events.append(
+            FaultEvent(t_ns, "fault_cleared", f"{topic} is back", {"kind": "lockstep_recovered", "topic": topic})
+        )
+    cmd = values.get(CMD)
+    if cmd is None:
+        cmd = np.zeros(3)
+    elif not np.all(np.isfinite(cmd)):
+        events.append(
+            FaultEvent(
+                t_ns,
+                "fault",
+                f"non-finite /control/cmd {cmd.tolist()}; safe command applied",
+                {"kind": "bad_command"},
+                WARN,
+            )
+        )
+        cmd = np.zeros(3)
+    return cmd, fire or bool(values.get(MOTOR)), events, True
