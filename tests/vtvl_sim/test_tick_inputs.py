@@ -15,8 +15,9 @@ def test_timeout_gives_safe_command_one_fault_and_latches_nothing_new():
     assert ok and cmd.tolist() == [0.0, 0.0, 0.0]
     assert fire  # the motor input did arrive
     assert [(e.name, e.values["topic"], e.level) for e in events] == [("fault", CMD, 1)]
+    b.offer(MOTOR, 40, False)
     cmd, fire, events, ok = resolve_inputs(b, 40, True, 2.0, False, fire)
-    assert fire and events == []  # already lost: no fault on every tick; a solid motor stays lit
+    assert fire and events == []  # /control/cmd already lost: no fault every tick; a solid motor stays lit
 
 
 def test_abort_on_timeout_and_recovery():
