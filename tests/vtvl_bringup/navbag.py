@@ -43,7 +43,7 @@ TOPICS = {
 def sim_messages(sc: C.Scenario, seed: int):
     """``[(tick index, [(topic, msg), ...])]`` as the sim node publishes them, plus vehicle and NavConfig."""
     vehicle = C.vehicle_for(sc)
-    nav = nav_config(vehicle)
+    nav = C.run_nav_config(sc, seed, vehicle)  # the run's NavConfig (surveyed pad heading of the seed), as recorded
     plant = Plant.from_config(vehicle, paths.config_dir(), seed)
     tick_ns = round(vehicle.integration.tick_s * 1e9)
     g, a = vehicle.gnss, vehicle.atmosphere

@@ -18,6 +18,15 @@ Scenarios (:data:`SCENARIOS`): ``default`` — the shipped vehicle, ballistic (s
 motion, aerodynamics off (without a controller the unstable finless airframe would tumble); each also
 ``+gnss`` with the receiver on; ``tumble`` — the sweep with wind 4 m/s, turbulence 0.8 m/s and
 aerodynamics on: the uncontrolled vehicle tumbles (a stress test, rates up to ~13 rad/s).
+
+Monte Carlo of the pad heading (:func:`pad_heading_survey_error`): the plant stands the vehicle at heading 0
+exactly, and the navigator is told the pad heading with a stated uncertainty
+(:data:`vtvl_nav.navigator.PAD_HEADING_STD_RAD`). Were the surveyed heading exactly the truth, that prior
+variance would never be realised (yaw is unobservable in flight, so it stays in P: the NEES of a consistent
+filter would read low). Each run therefore gives the navigator a surveyed heading ``0 + n``,
+``n ~ N(0, PAD_HEADING_STD_RAD²)`` drawn from the run seed on a stream of its own (the plant's streams are
+untouched) — the truth drawn from the filter's prior, as the turn-on IMU biases are. A scenario that sets
+``site.pad_heading_rad`` in its ``nav_overrides`` keeps its value.
 """
 
 from __future__ import annotations
@@ -52,6 +61,8 @@ __all__ = [
     "RunSpec",
     "scenario",
     "vehicle_for",
+    "pad_heading_survey_error",
+    "run_nav_config",
     "plant_ticks",
     "fly",
     "run_one",
@@ -105,6 +116,27 @@ class RunSpec:
     seed: int
     filters: tuple[str, ...] = ("riekf", "ekf")
     keep_series: bool = True  # return the flight-phase NEES series (needed for the ANEES)
+
+
+_HEADING_STREAM = 0x9AD5  # entropy tag of the pad-heading survey stream (independent of the plant's)
+
+
+def pad_heading_survey_error(seed: int) -> float:
+    """The run's error of the surveyed pad heading, rad: ``N(0, PAD_HEADING_STD_RAD²)`` from ``[seed, tag]``."""
+    from vtvl_nav.navigator import PAD_HEADING_STD_RAD
+
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), _HEADING_STREAM]))
+    return float(PAD_HEADING_STD_RAD * rng.standard_normal())
+
+
+def run_nav_config(sc: Scenario, seed: int, vehicle: VehicleConfig | None = None) -> NavConfig:
+    """The navigation parameters of one run: :func:`nav_config` of the scenario's vehicle with the scenario's
+    ``nav_overrides`` and the run's surveyed pad heading (the plant's heading, 0, plus
+    :func:`pad_heading_survey_error`) unless the scenario sets ``site.pad_heading_rad``."""
+    vehicle = vehicle_for(sc) if vehicle is None else vehicle
+    over = dict(sc.nav_overrides)
+    over.setdefault("site.pad_heading_rad", pad_heading_survey_error(seed))
+    return nav_config(vehicle, over)
 
 
 def vehicle_for(sc: Scenario) -> VehicleConfig:
@@ -197,7 +229,7 @@ def fly(sc: Scenario, seed: int, filters: Sequence[str]) -> dict[str, Any]:
     from vtvl_sim.plant import Plant
 
     vehicle = vehicle_for(sc)
-    nav_cfg = nav_config(vehicle, sc.nav_overrides)
+    nav_cfg = run_nav_config(sc, seed, vehicle)
     plant = Plant.from_config(vehicle, paths.config_dir(), seed)
     commander = OpenLoopCommander(from_flat(OpenLoopConfig, sc.open_loop, source="scenario")) if sc.open_loop else None
     tick_ns = round(vehicle.integration.tick_s * 1e9)

@@ -12,6 +12,13 @@ from vtvl_nav.config import NavConfig
 from vtvl_sim.config import VehicleConfig
 
 
+PAD_RIGID_STD_M_S = 1e-4
+"""Pad zero-velocity pseudo-measurement std for the plant's rigid pad, m/s (exact constraint; a floor well
+below one IMU sample's velocity noise, 0.05 m/s² × 5 ms = 2.5e-4 m/s, keeps the update well conditioned)."""
+PAD_RIGID_STD_M = 1e-4
+"""Pad horizontal-position pseudo-measurement std for the plant's pad (the CG sits exactly at the n origin), m."""
+
+
 def nav_config(vehicle: VehicleConfig, overrides: dict[str, Any] | None = None, source: str = "--nav-set") -> NavConfig:
     """The NavConfig matching ``vehicle``'s IMU, barometer, GNSS, site and tick, with ``overrides`` applied."""
     v = vehicle
@@ -40,6 +47,13 @@ def nav_config(vehicle: VehicleConfig, overrides: dict[str, Any] | None = None, 
         "site.latitude_rad": v.atmosphere.latitude_rad,
         "site.pad_longitude_rad": v.gnss.pad_longitude_rad,
         "lockstep.tick_s": v.integration.tick_s,
+        # the plant holds the vehicle rigidly on the pad (v = 0 and the CG at the n origin horizontally, exactly):
+        # the pad pseudo-measurements are exact, so their matched noise is ~0. The NavConfig defaults (1 cm/s,
+        # 1 cm) are margins for a real pad; kept here they are a variance the truth never realises, and it
+        # stays in P after liftoff (horizontal position is unobservable): ANEES 7.8 instead of 9
+        # (docs/navigation.md, "Consistency: root cause"). PAD_RIGID_STD is a floor, not a tuning knob.
+        "pad.zupt_velocity_std_m_s": PAD_RIGID_STD_M_S,
+        "pad.zupt_position_std_m": PAD_RIGID_STD_M,
     }
     flat.update(overrides or {})
     return from_flat(NavConfig, flat, source=source)
