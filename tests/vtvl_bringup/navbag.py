@@ -17,7 +17,6 @@ from rclpy.serialization import serialize_message
 from vtvl_bringup import bag as B
 from vtvl_bringup import campaign as C
 from vtvl_bringup import paths
-from vtvl_bringup.nav_tuning import nav_config
 from vtvl_common.geodesy import enu_to_geodetic
 from vtvl_common.lockstep import ExactSync
 from vtvl_common.params import flatten, params_yaml

@@ -8,12 +8,15 @@ import math
 
 import numpy as np
 import pytest
+from scipy.stats import chi2
+from scipy.stats import t as student_t
 
 from vtvl_bringup import campaign as C
 from vtvl_common.geodesy import enu_to_geodetic
 from vtvl_common.ros import conversions as cv
 from vtvl_nav.evaluation import chi2_bounds
 from vtvl_nav.gnss import gnss_sample
+from vtvl_nav.navigator import PAD_HEADING_STD_RAD
 
 SHORT = {"integration.max_time_s": 2.6}  # 2 s pad + a little flight; ends by timeout
 
@@ -110,3 +113,64 @@ def test_write_results(tmp_path):
     back = json.loads(p["json"].read_text())
     assert back["runs"][0]["seed"] == 1 and "default/riekf" in back["aggregate"]
     assert "| default | riekf | 1 |" in p["markdown"].read_text()
+
+
+def test_aggregate_run_mean_interval_is_the_student_t_interval():
+    runs = [_run("s", i, 0.3, 10, np.full(10, v)) for i, v in enumerate((6.0, 8.0, 10.0, 12.0))]
+    a = C.aggregate(runs)["s/f"]
+    vals = np.array([6.0, 8.0, 10.0, 12.0])
+    half = student_t.ppf(0.975, 3) * vals.std(ddof=1) / 2.0  # independent reference: t interval of 4 values
+    assert a["nees_run_mean"] == pytest.approx(9.0)
+    assert (a["nees_run_mean_ci_lo"], a["nees_run_mean_ci_hi"]) == pytest.approx((9.0 - half, 9.0 + half))
+    one = C.aggregate(runs[:1])["s/f"]
+    assert one["nees_run_mean_ci_lo"] is None and one["nees_run_mean_ci_hi"] is None
+
+
+def test_pad_heading_survey_error_is_drawn_from_the_filters_prior():
+    """The surveyed pad heading of each run is off by n ~ N(0, PAD_HEADING_STD_RAD²) (the truth heading is 0)."""
+    e = np.array([C.pad_heading_survey_error(s) for s in range(2000)])
+    assert e.tolist() == [C.pad_heading_survey_error(s) for s in range(2000)]  # a function of the seed
+    # sample variance: (n-1) s²/σ² ~ χ²(n-1), two-sided 99.9 %
+    lo, hi = chi2.ppf([0.0005, 0.9995], e.size - 1) / (e.size - 1)
+    assert lo < np.var(e, ddof=1) / PAD_HEADING_STD_RAD**2 < hi
+    assert abs(e.mean()) < 3.3 * PAD_HEADING_STD_RAD / math.sqrt(e.size)
+    sc = C.scenario("default")
+    assert C.run_nav_config(sc, 11).site.pad_heading_rad == C.pad_heading_survey_error(11)
+    fixed = C.Scenario("fixed", nav_overrides={"site.pad_heading_rad": 0.25})
+    assert C.run_nav_config(fixed, 11).site.pad_heading_rad == 0.25
+
+
+def test_matched_pad_pseudo_measurements_describe_the_rigid_pad():
+    """The plant holds the vehicle exactly still at the origin on the pad: the pseudo-measurements are exact,
+    so the matched filter's stds are far below one IMU sample's velocity / position noise."""
+    vehicle = C.vehicle_for(C.scenario("default"))
+    nav = C.nav_config(vehicle)
+    dt = 1.0 / vehicle.imu.rate_hz
+    assert nav.pad.zupt_velocity_std_m_s < vehicle.imu.accel_noise_std_m_s2 * dt
+    assert nav.pad.zupt_position_std_m < vehicle.imu.accel_noise_std_m_s2 * dt
+
+
+def test_errors_at_liftoff_are_drawn_from_the_filters_covariance():
+    """Right after liftoff the velocity and heading errors are those the pad phase left: over M runs the
+    block NEES at the first flight ticks averages to its dof, M ε̄ ~ χ²(dof M) (Bar-Shalom et al. §5.4.2).
+    Regression test of the under-confidence root cause: with pad pseudo-measurement noise the rigid pad never
+    realises, and a surveyed heading equal to the truth, these were ~0.1 and ~0.01 of their dof."""
+    from vtvl_nav.evaluation import compute_errors, flight_window, nav_block
+
+    sc = C.scenario("default", {"integration.max_time_s": 2.4})
+    M = 40
+    blocks = {"velocity": [3, 4, 5], "heading": [8]}
+    sums = {k: np.zeros(5) for k in blocks}
+    for seed in range(M):
+        r = C.fly(sc, seed, ("riekf",))
+        err = compute_errors(r["est"]["riekf"], r["truth"])
+        t_lift, _ = flight_window(r["truth"], r["events"])
+        k0 = int(np.flatnonzero(err.t_s > t_lift)[0])
+        P9 = nav_block(r["est"]["riekf"]["P"][k0 : k0 + 5])
+        for name, idx in blocks.items():
+            e = err.e9[k0 : k0 + 5][:, idx]
+            Pb = P9[:, idx][:, :, idx]
+            sums[name] += np.einsum("ki,ki->k", e, np.linalg.solve(Pb, e[..., None])[..., 0])
+    for name, idx in blocks.items():
+        lo, hi = chi2.ppf([0.0005, 0.9995], len(idx) * M) / M
+        assert np.all((lo < sums[name] / M) & (sums[name] / M < hi)), (name, sums[name] / M, lo, hi)

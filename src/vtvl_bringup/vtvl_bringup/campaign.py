@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.stats import t as student_t
 
 from vtvl_bringup import paths
 from vtvl_bringup.nav_tuning import nav_config
@@ -392,6 +393,14 @@ def aggregate(runs: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         a["att_max_deg_median_run"] = float(np.nanmedian(amax)) if np.isfinite(amax).any() else None
         nm = np.array([np.nan if m["nees_mean"] is None else m["nees_mean"] for m in fl], dtype=float)
         a["nees_run_mean"] = float(np.nanmean(nm)) if np.isfinite(nm).any() else None
+        # runs are independent, ticks are not: the run-to-run spread of the per-run time averages gives an
+        # honest 95 % interval of their mean (Student t); a consistent filter has N_NAV inside it
+        good = nm[np.isfinite(nm)]
+        if good.size >= 2:
+            half = float(student_t.ppf(0.975, good.size - 1) * np.std(good, ddof=1) / math.sqrt(good.size))
+            a["nees_run_mean_ci_lo"], a["nees_run_mean_ci_hi"] = a["nees_run_mean"] - half, a["nees_run_mean"] + half
+        else:
+            a["nees_run_mean_ci_lo"] = a["nees_run_mean_ci_hi"] = None
         series = [it.get("series") for it in items]
         if all(s is not None for s in series) and series:
             an = anees(
@@ -422,8 +431,8 @@ def campaign_table(result: dict[str, Any]) -> str:
     lines = [
         "| scenario | filter | runs | att RMS [deg] | att max worst / median [deg] | vert p RMS [m] | vert v RMS [m/s] "
         "| horiz p RMS [m] | horiz v RMS [m/s] | ANEES time avg [95 % bounds] | ticks with ANEES in χ²(9M)/M 95 % "
-        "| median ANEES |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| median ANEES | run-mean NEES [95 % CI] |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for a in agg.values():
         lines.append(
@@ -433,13 +442,17 @@ def campaign_table(result: dict[str, Any]) -> str:
             f"{_f(a.get('anees_time_avg'), '.2f')} [{_f(a.get('anees_time_avg_lo'), '.2f')}, "
             f"{_f(a.get('anees_time_avg_hi'), '.2f')}] | "
             f"{_f(100 * a['anees_inside'] if a.get('anees_inside') is not None else None, '.0f')} % "
-            f"[{_f(a.get('anees_lo'), '.2f')}, {_f(a.get('anees_hi'), '.2f')}] | {_f(a.get('anees_median'), '.2f')} |"
+            f"[{_f(a.get('anees_lo'), '.2f')}, {_f(a.get('anees_hi'), '.2f')}] | {_f(a.get('anees_median'), '.2f')} | "
+            f"{_f(a.get('nees_run_mean'), '.2f')} [{_f(a.get('nees_run_mean_ci_lo'), '.2f')}, "
+            f"{_f(a.get('nees_run_mean_ci_hi'), '.2f')}] |"
         )
     lines.append("")
     lines.append(
         "RMS pooled over all flight-phase ticks (liftoff to touchdown) of all runs; ANEES = NEES over (p, v, θ) "
         "averaged over the runs at each tick; targets (RIEKF): attitude RMS ≤ 0.5°, max ≤ 1.5°, vertical "
-        "position RMS ≤ 0.5 m, vertical velocity RMS ≤ 0.3 m/s."
+        "position RMS ≤ 0.5 m, vertical velocity RMS ≤ 0.3 m/s. Run-mean NEES = mean over runs of each run's "
+        "time-averaged NEES, with the Student-t 95 % interval from the run-to-run spread (the honest test of the "
+        "time average: runs are independent, ticks are not; 9 inside = consistent)."
     )
     return "\n".join(lines)
 

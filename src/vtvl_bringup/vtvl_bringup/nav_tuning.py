@@ -11,7 +11,6 @@ from vtvl_common.params import from_flat
 from vtvl_nav.config import NavConfig
 from vtvl_sim.config import VehicleConfig
 
-
 PAD_RIGID_STD_M_S = 1e-4
 """Pad zero-velocity pseudo-measurement std for the plant's rigid pad, m/s (exact constraint; a floor well
 below one IMU sample's velocity noise, 0.05 m/s² × 5 ms = 2.5e-4 m/s, keeps the update well conditioned)."""

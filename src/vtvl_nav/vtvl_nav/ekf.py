@@ -5,7 +5,7 @@ velocity (m/s) in n (ENU at the pad), the attitude body -> n as a Hamilton quate
 accelerometer bias (m/s², body) and gyro bias (rad/s, body). The IMU samples are the *inputs* of the
 process model (the paper's eq. 87 lists gyro and accelerometer as measurements as well; using them as both
 is inconsistent, so here they only drive the prediction); barometer (eq. 86) and GNSS position/velocity are
-the measurements. See ``docs/navigation_ekf.md`` for the derivation of every Jacobian below.
+the measurements. See ``docs/navigation.md`` ("Quaternion EKF baseline") for the derivation of every Jacobian below.
 
 Process model ``x_{k+1} = f(x_k, u_k)`` (Euler discretisation of the Fourth Model §4.4, eq. 74/80), with
 ``q̄ = q / |q|`` (``f`` depends on the direction of ``q`` only), ``R = R(q̄)``:
