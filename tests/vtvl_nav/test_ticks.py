@@ -80,3 +80,12 @@ def test_gnss_belongs_to_the_tick_of_its_publication():
     a.add_gnss(100_000_000, GnssSample(0.1, Z, np.eye(3), Z, np.eye(3)))
     (t10,) = a.ready()
     assert t10.gnss[0].t_s == 0.1
+
+
+def test_warm_up_runs_every_path_of_both_filters():
+    from vtvl_nav.ekf import QuaternionEKF
+    from vtvl_nav.riekf import RIEKF
+    from vtvl_nav.warmup import warm_up
+
+    for core in (RIEKF, QuaternionEKF):
+        warm_up(core, _cfg(**{"gnss.enabled": True}))  # raises if a path is broken

@@ -63,7 +63,7 @@ class SilOptions:
     lockstep_timeout_s: float = 2.0
     on_timeout: str = "continue"
     wall_timeout_s: float = 600.0
-    start_timeout_s: float = 30.0
+    start_timeout_s: float = 60.0  # a node compiling its kernels on a cold cache takes ~10-20 s
     realtime: bool = False
     progress: bool = True
 

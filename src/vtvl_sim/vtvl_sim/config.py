@@ -258,7 +258,7 @@ class SimRunConfig:
     )
     recorder_timeout_s: float = spec(10.0, "s", 0.1, 600.0, "wall-clock wait for the recorder before it is a fault")
     wait_subscribers: str = spec("", "", doc="'topic=count,...' subscribers that must be matched before tick 0")
-    start_timeout_s: float = spec(30.0, "s", 0.1, 600.0, "wall-clock wait for the graph to connect before tick 0")
+    start_timeout_s: float = spec(60.0, "s", 0.1, 600.0, "wall-clock wait for the graph to connect before tick 0")
     realtime: bool = spec(False, "", doc="free-running mode: ticks paced by the wall clock, inputs not awaited")
     summary_path: str = spec("", "", doc="write the flight summary JSON here at the end ('' = don't)")
     progress_interval_s: float = spec(1.0, "s", 0.0, 3600.0, "sim-time interval of PROGRESS lines on stdout (0: none)")

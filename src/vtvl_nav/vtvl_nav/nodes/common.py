@@ -33,6 +33,7 @@ from vtvl_nav.interface import FilterCore
 from vtvl_nav.navigator import Navigator
 from vtvl_nav.outputs import bias_covariances, odom_covariances
 from vtvl_nav.ticks import TickAssembler
+from vtvl_nav.warmup import warm_up
 
 END_EVENTS = ("touchdown", "timeout")
 
@@ -43,6 +44,7 @@ class NavNode(Node):
         declare_schema(self, NavConfig)
         self.cfg: NavConfig = read_schema(self, NavConfig)
         self.filter_name = filter_name
+        warm_up(make_core, self.cfg)  # compile the kernels now, before we join the lockstep graph
         self.nav = Navigator(self.cfg, make_core(self.cfg))
         self.ticks = TickAssembler(self.cfg)
         q = LOCKSTEP_QOS
