@@ -316,8 +316,8 @@ def process_model(x: np.ndarray, dt_s: float, gyro_rad_s: np.ndarray, accel_m_s2
     return _propagate(
         np.asarray(x, dtype=np.float64),
         float(dt_s),
-        np.asarray(gyro_rad_s, dtype=np.float64),
-        np.asarray(accel_m_s2, dtype=np.float64),
+        np.ascontiguousarray(gyro_rad_s, dtype=np.float64),
+        np.ascontiguousarray(accel_m_s2, dtype=np.float64),
         np.asarray(earth_n, dtype=np.float64),
         G0_M_S2,
     )
@@ -441,8 +441,8 @@ class QuaternionEKF:
             self.x,
             self.P,
             dt,
-            np.asarray(gyro_rad_s, dtype=np.float64),
-            np.asarray(accel_m_s2, dtype=np.float64),
+            np.ascontiguousarray(gyro_rad_s, dtype=np.float64),
+            np.ascontiguousarray(accel_m_s2, dtype=np.float64),
             self._earth_n,
             G0_M_S2,
             vth,
@@ -487,13 +487,13 @@ class QuaternionEKF:
 
     def update_position(self, p_n: np.ndarray, cov: np.ndarray, gate_chi2: float) -> UpdateResult:
         """Position update ``h(x) = p^n``, ``H = [I3, 0]`` (GNSS, or the pad position); ``cov`` in m²."""
-        y = np.asarray(p_n, dtype=np.float64) - self.x[IX.P]
-        return self._update(y, self._H_pos, np.asarray(cov, dtype=np.float64), gate_chi2)
+        y = np.ascontiguousarray(p_n, dtype=np.float64) - self.x[IX.P]
+        return self._update(y, self._H_pos, np.ascontiguousarray(cov, dtype=np.float64), gate_chi2)
 
     def update_velocity(self, v_n: np.ndarray, cov: np.ndarray, gate_chi2: float) -> UpdateResult:
         """Velocity update ``h(x) = v^n``, ``H = [0, I3, 0]`` (GNSS, or zero velocity); ``cov`` in (m/s)²."""
-        y = np.asarray(v_n, dtype=np.float64) - self.x[IX.V]
-        return self._update(y, self._H_vel, np.asarray(cov, dtype=np.float64), gate_chi2)
+        y = np.ascontiguousarray(v_n, dtype=np.float64) - self.x[IX.V]
+        return self._update(y, self._H_vel, np.ascontiguousarray(cov, dtype=np.float64), gate_chi2)
 
     def state(self):
         """``(p_n, v_n, q_nb, accel_bias_b, gyro_bias_b)`` (copies; ``q_nb`` unit)."""

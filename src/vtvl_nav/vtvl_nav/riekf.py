@@ -364,8 +364,8 @@ class RIEKF:
             self.x,
             self.P,
             float(dt_s),
-            np.asarray(gyro_rad_s, dtype=np.float64),
-            np.asarray(accel_m_s2, dtype=np.float64),
+            np.ascontiguousarray(gyro_rad_s, dtype=np.float64),
+            np.ascontiguousarray(accel_m_s2, dtype=np.float64),
             self._earth_n,
             self._g,
             self._psd4,
@@ -382,14 +382,14 @@ class RIEKF:
 
     def update_position(self, p_n: np.ndarray, cov: np.ndarray, gate_chi2: float) -> UpdateResult:
         """Position update ``h(x) = p`` (GNSS, pad position)."""
-        y = np.asarray(p_n, dtype=np.float64) - self.x[XI.P]
-        nis, ok = update_kernel(self.x, self.P, y, H_POS, np.asarray(cov, dtype=np.float64), float(gate_chi2))
+        y = np.ascontiguousarray(p_n, dtype=np.float64) - self.x[XI.P]
+        nis, ok = update_kernel(self.x, self.P, y, H_POS, np.ascontiguousarray(cov, dtype=np.float64), float(gate_chi2))
         return UpdateResult(float(nis), bool(ok))
 
     def update_velocity(self, v_n: np.ndarray, cov: np.ndarray, gate_chi2: float) -> UpdateResult:
         """Velocity update ``h(x) = v`` (GNSS, zero velocity on the pad)."""
-        y = np.asarray(v_n, dtype=np.float64) - self.x[XI.V]
-        nis, ok = update_kernel(self.x, self.P, y, H_VEL, np.asarray(cov, dtype=np.float64), float(gate_chi2))
+        y = np.ascontiguousarray(v_n, dtype=np.float64) - self.x[XI.V]
+        nis, ok = update_kernel(self.x, self.P, y, H_VEL, np.ascontiguousarray(cov, dtype=np.float64), float(gate_chi2))
         return UpdateResult(float(nis), bool(ok))
 
     def state(self):

@@ -239,7 +239,7 @@ def gnss_vel_msg(t_ns: int, v_n: np.ndarray, cov_m2_s2: np.ndarray) -> TwistWith
 def gnss_vel_fields(m: TwistWithCovarianceStamped) -> tuple[int, np.ndarray, np.ndarray]:
     """``(t_ns, v_n, cov 3x3)`` of a /gnss/vel message."""
     lin = m.twist.twist.linear
-    cov = np.array(m.twist.covariance, dtype=float).reshape(6, 6)[:3, :3]
+    cov = np.ascontiguousarray(np.array(m.twist.covariance, dtype=float).reshape(6, 6)[:3, :3])
     return stamp_ns(m.header.stamp), np.array([lin.x, lin.y, lin.z]), cov
 
 
