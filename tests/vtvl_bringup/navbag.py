@@ -17,6 +17,7 @@ from rclpy.serialization import serialize_message
 from vtvl_bringup import bag as B
 from vtvl_bringup import campaign as C
 from vtvl_bringup import paths
+from vtvl_bringup.runner import iter_outputs
 from vtvl_common.geodesy import enu_to_geodetic
 from vtvl_common.lockstep import ExactSync
 from vtvl_common.params import flatten, params_yaml
@@ -49,7 +50,7 @@ def sim_messages(sc: C.Scenario, seed: int):
     pos_cov = np.diag([g.horizontal_std_m**2, g.horizontal_std_m**2, g.vertical_std_m**2])
     vel_cov = np.eye(3) * g.velocity_std_m_s**2
     ticks = []
-    for k, out in enumerate(C._outputs(plant, None, tick_ns)):
+    for k, out in enumerate(iter_outputs(plant, None, vehicle)):
         t_ns = k * tick_ns
         msgs = [("/clock", cv.clock_msg(t_ns))]
         for t, gyro, accel in out.imu:

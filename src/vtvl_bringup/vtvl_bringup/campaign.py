@@ -47,6 +47,7 @@ from scipy.stats import t as student_t
 from vtvl_bringup import paths
 from vtvl_bringup.nav_tuning import nav_config
 from vtvl_bringup.open_loop import OpenLoopCommander, OpenLoopConfig
+from vtvl_bringup.runner import iter_outputs
 from vtvl_common.geodesy import enu_to_geodetic
 from vtvl_common.params import from_flat, load_params_file
 from vtvl_nav.config import NavConfig
@@ -199,23 +200,6 @@ def plant_ticks(
         yield asm.ready(), t_ns, out
 
 
-def _outputs(plant, commander, tick_ns: int) -> Iterator[Any]:
-    """The plant's outputs tick by tick, commanded as the in-process runner does."""
-    out = plant.initial_output()
-    k, fire = 0, False
-    while True:
-        yield out
-        if out.done:
-            return
-        if commander is None:
-            cmd = np.zeros(3)
-        else:
-            cmd, f = commander.step((k * tick_ns) * 1e-9)
-            fire = fire or bool(f)
-        out = plant.step(np.asarray(cmd, dtype=float), fire)
-        k += 1
-
-
 def fly(sc: Scenario, seed: int, filters: Sequence[str]) -> dict[str, Any]:
     """Fly one seed and run every filter on the node's ticks.
 
@@ -233,11 +217,10 @@ def fly(sc: Scenario, seed: int, filters: Sequence[str]) -> dict[str, Any]:
     nav_cfg = run_nav_config(sc, seed, vehicle)
     plant = Plant.from_config(vehicle, paths.config_dir(), seed)
     commander = OpenLoopCommander(from_flat(OpenLoopConfig, sc.open_loop, source="scenario")) if sc.open_loop else None
-    tick_ns = round(vehicle.integration.tick_s * 1e9)
     navs = {f: Navigator(nav_cfg, make_core(f, nav_cfg)) for f in filters}
     states: dict[str, list] = {f: [] for f in filters}
     ts, ps, vs, qs, events = [], [], [], [], []
-    for ticks, t_ns, out in plant_ticks(_outputs(plant, commander, tick_ns), nav_cfg, vehicle):
+    for ticks, t_ns, out in plant_ticks(iter_outputs(plant, commander, vehicle), nav_cfg, vehicle):
         tr = out.truth
         ts.append(t_ns / 1e9)  # /truth/odom is stamped on the tick
         ps.append(tr.p_n)

@@ -8,7 +8,7 @@ Given a seed, the truth trajectory is identical to the graph's (tests/graph/test
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,7 +19,7 @@ from vtvl_sim.config import VehicleConfig
 from vtvl_sim.plant import Plant
 from vtvl_sim.summary import FlightSummary
 
-__all__ = ["InProcessResult", "run_in_process"]
+__all__ = ["InProcessResult", "iter_outputs", "run_in_process"]
 
 
 @dataclass
@@ -33,6 +33,25 @@ class InProcessResult:
     q_nb: np.ndarray
     omega_b: np.ndarray
     outputs: list[Any] = field(default_factory=list)
+
+
+def iter_outputs(plant: Plant, commander: Any | None, vehicle: VehicleConfig) -> Iterator[Any]:
+    """The plant's tick outputs, commanded in the sim node's order: output k, then the tick-k command
+    (``commander.step(t_k)``, stamps built as the sim builds them), then the step to k+1."""
+    tick_ns = round(vehicle.integration.tick_s * 1e9)  # stamps exactly as the graph's sim node makes them
+    out = plant.initial_output()
+    k, fire = 0, False
+    while True:
+        yield out
+        if out.done:
+            return
+        if commander is None:
+            cmd = np.zeros(3)
+        else:
+            cmd, f = commander.step((k * tick_ns) * 1e-9)
+            fire = fire or bool(f)
+        out = plant.step(np.asarray(cmd, dtype=float), fire)
+        k += 1
 
 
 def run_in_process(
@@ -60,12 +79,9 @@ def run_in_process(
     """
     plant = Plant.from_config(vehicle, Path(config_dir or Path.cwd()), seed)
     summary = FlightSummary(vehicle)
-    tick_ns = round(vehicle.integration.tick_s * 1e9)  # stamps exactly as the graph's sim node makes them
     ts, ps, vs, qs, ws, outs = [], [], [], [], [], []
     wall0 = time.perf_counter()
-    out = plant.initial_output()
-    k, fire = 0, False
-    while True:
+    for out in iter_outputs(plant, commander, vehicle):
         tr = out.truth
         ts.append(tr.t_s)
         ps.append(tr.p_n)
@@ -77,14 +93,5 @@ def run_in_process(
         summary.update(out)
         if on_tick is not None:
             on_tick(out)
-        if out.done:
-            break
-        if commander is None:
-            cmd = np.zeros(3)
-        else:
-            cmd, f = commander.step((k * tick_ns) * 1e-9)
-            fire = fire or bool(f)
-        out = plant.step(np.asarray(cmd, dtype=float), fire)
-        k += 1
     res = summary.finish(wall_time_s=time.perf_counter() - wall0)
     return InProcessResult(res, np.array(ts), np.array(ps), np.array(vs), np.array(qs), np.array(ws), outs)

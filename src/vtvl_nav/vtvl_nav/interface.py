@@ -20,6 +20,8 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
+from vtvl_common.samples import BaroSample, ImuSample
+
 __all__ = ["ERR", "ImuSample", "BaroSample", "GnssSample", "Tick", "NavState", "FilterCore", "UpdateResult"]
 
 
@@ -35,21 +37,6 @@ class _ErrLayout:
 
 
 ERR = _ErrLayout()
-
-
-class ImuSample(NamedTuple):
-    """One IMU sample: time (s), gyro (rad/s, body), specific force (m/s^2, body)."""
-
-    t_s: float
-    gyro_rad_s: np.ndarray
-    accel_m_s2: np.ndarray
-
-
-class BaroSample(NamedTuple):
-    """One barometer sample: time (s), static pressure (Pa)."""
-
-    t_s: float
-    pressure_pa: float
 
 
 class GnssSample(NamedTuple):

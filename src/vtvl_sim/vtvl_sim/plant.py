@@ -27,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from vtvl_common.quaternion import tilt_angle
+from vtvl_common.samples import BaroSample, ImuSample
 from vtvl_common.timing import sample_times
 
 from . import dynamics as dyn
@@ -67,21 +68,6 @@ class Event:
     name: str
     message: str
     values: dict[str, float | str] = field(default_factory=dict)
-
-
-class ImuSample(NamedTuple):
-    """One IMU sample: time s, gyro rad/s (body), accelerometer specific force m/s^2 (body)."""
-
-    t_s: float
-    gyro_rad_s: np.ndarray
-    accel_m_s2: np.ndarray
-
-
-class BaroSample(NamedTuple):
-    """One barometer sample: time s, static pressure Pa."""
-
-    t_s: float
-    pressure_pa: float
 
 
 class GnssSample(NamedTuple):
