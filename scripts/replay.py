@@ -29,6 +29,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--topics", nargs="+", default=[], metavar="T", help="play only these topics")
     ap.add_argument("--no-clock", action="store_true", help="do not publish /clock")
     ap.add_argument("--delay", type=float, default=1.0, help="wall seconds for discovery before the first message")
+    ap.add_argument(
+        "--wait-subscribers",
+        type=int,
+        default=0,
+        metavar="N",
+        help="first wait (up to 30 s) until every played topic has N matched subscribers",
+    )
     a = ap.parse_args(argv)
     if not a.fast and not a.rate > 0:
         ap.error("--rate must be > 0 (use --fast for as fast as possible)")
@@ -39,6 +46,7 @@ def main(argv: list[str] | None = None) -> int:
         "-p", f"rate:={0.0 if a.fast else a.rate}",
         "-p", f"clock:={'false' if a.no_clock else 'true'}",
         "-p", f"start_delay_s:={a.delay}",
+        "-p", f"wait_subscribers:={a.wait_subscribers}",
     ]  # fmt: skip
     if a.topics:
         ros_args += ["-p", "topics:=[" + ",".join(a.topics) + "]"]

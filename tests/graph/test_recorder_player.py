@@ -177,7 +177,7 @@ def test_player_republishes_raw_bytes_in_order(ros, tmp_path):
     node.create_subscription(Imu, "/imu", lambda m: got.append(("/imu", m)), LOCKSTEP_QOS, raw=True)
     log = open(tmp_path / "player.log", "w")
     cmd = [sys.executable, str(Path(__file__).parents[2] / "scripts" / "replay.py"), str(bag), "--rate", "5",
-           "--delay", "3"]  # fmt: skip
+           "--delay", "0", "--wait-subscribers", "1"]  # fmt: skip
     procs.append(subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=os.environ.copy()))
     _spin_until(ex, lambda: len(got) >= len(expected), 60, "replayed messages")
     assert procs[-1].wait(timeout=30) == 0, (tmp_path / "player.log").read_text()

@@ -7,6 +7,9 @@ rate : float            playback speed relative to recorded sim time; <= 0 = as 
 topics : string[]       topics to play; empty or unset = all
 clock : bool            publish /clock (the bag's, or synthesised from the message times); default true
 start_delay_s : float   wall seconds between creating the publishers and the first message (discovery)
+wait_subscribers : int  before playing, wait (up to wait_timeout_s) until every played topic has at least
+                        this many matched subscribers (0 = don't wait; then start_delay_s alone applies)
+wait_timeout_s : float  bound of that wait (default 30 s); on timeout it plays anyway and warns
 qos_depth : int         KEEP_LAST depth of the reliable publishers (default 5000)
 
 The scheduling (order, timing, /clock synthesis) is the ROS-free :mod:`vtvl_bringup.playback`.
@@ -20,6 +23,7 @@ import sys
 import time
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -44,6 +48,8 @@ class PlayerNode(Node):
         self.clock = bool(self.declare_parameter("clock", True).value)
         self.start_delay_s = float(self.declare_parameter("start_delay_s", 1.0).value)
         depth = int(self.declare_parameter("qos_depth", 5000).value)
+        self.wait_subscribers = int(self.declare_parameter("wait_subscribers", 0).value)
+        self.wait_timeout_s = float(self.declare_parameter("wait_timeout_s", 30.0).value)
         info = read_info(self.bag_path)
         missing = [t for t in selected if t not in info.topics]
         if missing:
@@ -63,6 +69,15 @@ class PlayerNode(Node):
         rate_txt = "as fast as possible" if self.rate is None else f"{self.rate:g}x"
         self.get_logger().info(f"playing {self.bag_path} at {rate_txt}: {self.topics}")
 
+    def _unmatched(self) -> list[str]:
+        return [t for t, p in self._pubs.items() if p.get_subscription_count() < self.wait_subscribers]
+
+    def wait_acked(self, timeout_s: float = 5.0) -> None:
+        """Wait until every reliable subscriber has acknowledged every sample (bounded)."""
+        deadline = time.monotonic() + timeout_s
+        for p in self._pubs.values():
+            p.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic())))
+
     def publish(self, m) -> None:
         self._pubs[m.topic].publish(m.data)
 
@@ -70,6 +85,14 @@ class PlayerNode(Node):
         t_end = time.monotonic() + self.start_delay_s
         while time.monotonic() < t_end and not should_stop():
             time.sleep(0.02)
+        if self.wait_subscribers > 0:
+            t_end = time.monotonic() + self.wait_timeout_s
+            short = self._unmatched()
+            while short and time.monotonic() < t_end and not should_stop():
+                time.sleep(0.02)
+                short = self._unmatched()
+            if short:
+                self.get_logger().warning(f"playing without {self.wait_subscribers} subscriber(s) on {short}")
         played = set(self.topics)
         msgs = (m for m in iter_raw(self.bag_path) if m.topic in played)
         return run_playback(msgs, self.publish, rate=self.rate, synthesize_clock=self.clock, should_stop=should_stop)
@@ -91,7 +114,7 @@ def main(args: list[str] | None = None) -> int:
         node.get_logger().info(
             f"{'stopped' if stats.stopped else 'done'}: {total} messages {dict(sorted(stats.published.items()))}"
         )
-        time.sleep(0.2)  # let reliable writers hand the last samples to DDS before the participant goes
+        node.wait_acked()  # reliable subscribers have every sample before the participant goes
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
