@@ -156,6 +156,27 @@ def test_bad_input_is_refused_before_any_process_starts(tmp_path, content, expec
     assert not run_dir.exists()  # nothing was started
 
 
+def test_a_lost_controller_that_comes_back_is_used_again(tmp_path):
+    rc, s = _run(
+        tmp_path,
+        "pause",
+        overrides=SHORT,
+        controller="open_loop",
+        open_loop={"silent_after_s": 1.0, "silent_until_s": 1.5, **SWEEP},
+        lockstep_timeout_s=0.3,
+    )
+    assert rc == 0, sil.format_summary(s)
+    names = [(e["name"], e["values"].get("topic")) for e in s["events"] if e["name"].startswith("fault")]
+    assert ("fault", "/control/cmd") in names and ("fault_cleared", "/control/cmd") in names
+    cleared = [e["t_s"] for e in s["events"] if e["name"] == "fault_cleared"]
+    assert all(1.5 <= t <= 1.6 for t in cleared), cleared
+    # after the recovery the controller's commands are applied again: /control/cmd reaches the bag and the
+    # gimbal moves (the sweep is non-zero)
+    act = bagmod.joint_state_arrays(s["bag"])
+    t, gx = act["t_s"], act["joints"]["gimbal_x"]["position"]
+    assert np.any(np.abs(gx[t > 2.5]) > 1e-4)
+
+
 def test_a_node_that_dies_ends_the_run_and_every_process_is_stopped(tmp_path):
     rc, s = _run(
         tmp_path,

@@ -60,3 +60,32 @@ def test_dead_reports_an_essential_process_that_exited(tmp_path):
     assert g.wait(sim, 10.0) is None  # returns early because the crasher died
     assert [d.name for d in g.dead()] == ["crasher"] and p.popen.returncode == 3
     g.stop_all(grace_s=0.5)
+
+
+def test_nodes_die_with_a_launcher_that_is_killed(tmp_path):
+    # a launcher process starts a node, then is SIGKILLed: the node must not survive it
+    code = (
+        "import sys, time\n"
+        "from pathlib import Path\n"
+        "from vtvl_bringup.launcher import Graph\n"
+        f"g = Graph(Path({str(tmp_path)!r}), 152)\n"
+        "p = g.start('orphan', [sys.executable, '-c', 'import time; time.sleep(60)'])\n"
+        "print(p.pid, flush=True)\n"
+        "time.sleep(60)\n"
+    )
+    import signal
+    import subprocess
+
+    launcher = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        child = int(launcher.stdout.readline())
+        assert _alive(child)
+        launcher.send_signal(signal.SIGKILL)
+        launcher.wait(timeout=10)
+        deadline = time.monotonic() + 10
+        while _alive(child) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not _alive(child)
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()

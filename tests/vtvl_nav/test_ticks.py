@@ -89,3 +89,29 @@ def test_warm_up_runs_every_path_of_both_filters():
 
     for core in (RIEKF, QuaternionEKF):
         warm_up(core, _cfg(**{"gnss.enabled": True}))  # raises if a path is broken
+
+
+def test_a_silent_sensor_costs_one_forced_tick_then_is_not_awaited_until_it_is_back():
+    cfg = _cfg()
+    a = TickAssembler(cfg)
+    a.announce(0)
+    a.ready()
+    a.announce(20_000_000)
+    _feed_tick(a, 1, cfg, baro=True)
+    assert len(a.ready()) == 1
+    # the IMU dies: tick 2 gets only its baro sample and has to be forced once ...
+    a.announce(40_000_000)
+    a.add_baro(40_000_000, 101325.0)
+    assert a.ready() == [] and a.waiting_for() == (40_000_000, {"imu": 4, "baro": 0, "gnss": 0})
+    assert a.force().t_s == 0.04 and a.lost == {"imu"}
+    # ... after which ticks with only baro complete at once
+    a.announce(60_000_000)
+    a.add_baro(60_000_000, 101325.0)
+    (t3,) = a.ready()
+    assert t3.t_s == 0.06 and not t3.imu
+    # the IMU comes back: awaited again
+    a.announce(80_000_000)
+    a.add_imu(65_000_000, Z, Z)
+    assert not a.lost
+    a.add_baro(80_000_000, 101325.0)
+    assert a.ready() == []  # still missing 3 IMU samples of tick 4

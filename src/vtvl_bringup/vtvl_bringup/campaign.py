@@ -306,12 +306,17 @@ def run_campaign(
     scheduler: str | None = None,
     executor: Executor | None = None,
     progress: bool = True,
+    timeout_s: float | None = 3600.0,
 ) -> dict[str, Any]:
     """Every (scenario, seed) run, on an executor; results sorted by (scenario order, seed), plus :func:`aggregate`.
 
-    ``workers=0`` runs in this process (no executor).
+    ``workers=0`` runs in this process (no executor). ``timeout_s`` bounds the whole campaign on an
+    executor (a hung worker raises TimeoutError instead of hanging; None: no bound).
     """
-    specs = [RunSpec(sc, int(s), tuple(filters)) for sc in scenarios for s in seeds]
+    seeds = [int(s) for s in seeds]
+    if len(set(seeds)) != len(seeds) or len({sc.name for sc in scenarios}) != len(scenarios):
+        raise ValueError("duplicate seeds or scenarios: each (scenario, seed) run must be unique")
+    specs = [RunSpec(sc, s, tuple(filters)) for sc in scenarios for s in seeds]
     order = {(sp.scenario.name, sp.seed): i for i, sp in enumerate(specs)}
     results: list[dict[str, Any] | None] = [None] * len(specs)
     bar = None
@@ -331,7 +336,7 @@ def run_campaign(
                 executor, close = make_executor(workers, scheduler)
             try:
                 futs = [executor.submit(run_one, sp) for sp in specs]
-                for fut in as_completed(futs):
+                for fut in as_completed(futs, timeout=timeout_s):
                     r = fut.result()
                     results[order[(r["scenario"], r["seed"])]] = r
                     if bar is not None:

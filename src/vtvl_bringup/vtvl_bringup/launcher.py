@@ -8,6 +8,7 @@ manages processes.
 
 from __future__ import annotations
 
+import ctypes
 import fcntl
 import os
 import signal
@@ -137,6 +138,7 @@ class Graph:
             stdin=subprocess.DEVNULL,
             env=self.env,
             start_new_session=True,
+            preexec_fn=_die_with_parent,
             text=True,
             bufsize=1,
         )
@@ -191,6 +193,16 @@ class Graph:
             for p in running:
                 _wait_quiet(p.popen, max(0.0, deadline - time.monotonic()))
         return {p.name: p.popen.poll() for p in self.procs}
+
+
+def _die_with_parent() -> None:  # runs in the child between fork and exec
+    """Ask the kernel to SIGKILL this child when the launcher dies, even by SIGKILL (Linux
+    PR_SET_PDEATHSIG): no node outlives its run and its domain lease."""
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
+    except OSError:  # not Linux / no libc: the launcher's own cleanup still applies
+        pass
 
 
 def _signal_group(pid: int, sig: int) -> None:

@@ -25,6 +25,7 @@ class OpenLoopConfig:
         0.0, "s", 0.0, 10.0, "wall-clock delay before each reply (a deliberately slow node)"
     )
     silent_after_s: float = spec(-1.0, "s", -1.0, 1e4, "stop replying after this sim time (negative: never)")
+    silent_until_s: float = spec(-1.0, "s", -1.0, 1e4, "resume replying at this sim time (negative: stay silent)")
     exit_after_s: float = spec(
         -1.0, "s", -1.0, 1e4, "exit with status 1 at this sim time, like a crash (negative: never)"
     )

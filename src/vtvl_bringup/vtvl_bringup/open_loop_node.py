@@ -36,7 +36,8 @@ class OpenLoopNode(Node):
             return  # a transient-local replay of a tick already answered
         self.last_ns = t_ns
         t_s = t_ns * 1e-9
-        if 0.0 <= self.cfg.silent_after_s <= t_s:
+        c = self.cfg
+        if 0.0 <= c.silent_after_s <= t_s and not (0.0 <= c.silent_until_s <= t_s):
             return
         if 0.0 <= self.cfg.exit_after_s <= t_s:
             self.get_logger().error(f"exit_after_s = {self.cfg.exit_after_s} reached: exiting with status 1")

@@ -119,7 +119,14 @@ def prepare(opts: SilOptions) -> Prepared:
         start_timeout_s=opts.start_timeout_s,
         realtime=opts.realtime,
     )
-    nav = nav_config(vehicle, opts.nav_overrides)
+    # the nav gives up on a tick's missing samples well before the sim gives up on the nav
+    nav = nav_config(vehicle, {"lockstep.sample_timeout_s": 0.5 * opts.lockstep_timeout_s, **opts.nav_overrides})
+    if opts.nav in ("riekf", "ekf") and nav.lockstep.sample_timeout_s >= opts.lockstep_timeout_s:
+        raise ConfigError(
+            "--nav-set",
+            "lockstep.sample_timeout_s",
+            f"must be below --lockstep-timeout ({opts.lockstep_timeout_s} s), or a degraded nav tick is a sim fault",
+        )
     params = {
         "vtvl_sim": flatten(vehicle),
         "run": flatten(run),
@@ -185,10 +192,14 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
         stop_reason.append(signal.Signals(signum).name)
         stop.set()
 
+    lease = DomainLease()  # raises before anything is started or changed when no domain is free
+    try:
+        graph = Graph(run_dir, lease.domain_id)
+        bar = _Progress(prep.vehicle.integration.max_time_s, enabled=opts.progress)
+    except BaseException:
+        lease.close()
+        raise
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    lease = DomainLease()
-    graph = Graph(run_dir, lease.domain_id)
-    bar = _Progress(prep.vehicle.integration.max_time_s, enabled=opts.progress)
     wall0 = time.monotonic()
     sim_rc: int | None = None
     try:

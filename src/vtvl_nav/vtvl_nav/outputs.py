@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vtvl_common.quaternion import to_rotmat
+from vtvl_common.quaternion import skew, to_rotmat
 from vtvl_nav.config import NavConfig
 from vtvl_nav.interface import ERR, NavState
 
@@ -15,8 +15,9 @@ def odom_covariances(s: NavState, cfg: NavConfig) -> tuple[np.ndarray, np.ndarra
     """``(pose 6x6, twist 6x6)`` for nav_msgs/Odometry.
 
     Pose: (position in world, rotation error in world) from P. Twist, in ``base_link`` as Odometry defines
-    it: the body-frame velocity ``R_bn P_vv R_nb`` and the rate uncertainty (gyro noise plus gyro-bias
-    variance) — rows of the velocity/rate cross terms are left zero.
+    it: the body-frame velocity ``v_b = R^T v``, whose error ``R^T (δv + [v]x δθ)`` carries the attitude
+    uncertainty too, and the rate uncertainty (gyro noise plus gyro-bias variance); the velocity/rate
+    cross terms are left zero.
     """
     P = s.P
     pose = np.zeros((6, 6))
@@ -25,8 +26,11 @@ def odom_covariances(s: NavState, cfg: NavConfig) -> tuple[np.ndarray, np.ndarra
     pose[3:, :3] = P[ERR.TH, ERR.P]
     pose[3:, 3:] = P[ERR.TH, ERR.TH]
     r = to_rotmat(np.asarray(s.q_nb, dtype=float))
+    # v_b = R^T v: with q_true = exp(δθ/2) ⊗ q, δv_b = R^T (δv + [v]x δθ) to first order
+    a = np.hstack([np.eye(3), skew(np.asarray(s.v_n, dtype=float))])
+    vt = np.r_[np.arange(ERR.V.start, ERR.V.stop), np.arange(ERR.TH.start, ERR.TH.stop)]
     twist = np.zeros((6, 6))
-    twist[:3, :3] = r.T @ P[ERR.V, ERR.V] @ r
+    twist[:3, :3] = r.T @ a @ P[np.ix_(vt, vt)] @ a.T @ r
     twist[3:, 3:] = P[ERR.BG, ERR.BG] + np.eye(3) * cfg.imu.gyro_noise_std_rad_s**2
     return pose, twist
 

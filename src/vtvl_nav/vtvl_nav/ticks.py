@@ -49,6 +49,7 @@ class TickAssembler:
         self._next_k = 0  # index of the next tick to release
         self._early: list[tuple[str, int, object]] = []  # samples of ticks not announced yet
         self._end_ns: int | None = None  # the flight ended here: no samples after it will come
+        self.lost: set[str] = set()  # sensor kinds not awaited (silent in a forced tick) until they send again
 
     # -- which samples belong to a tick -----------------------------------------------------------------
     def _expected(self, k: int) -> tuple[set[int], set[int], set[int]]:
@@ -68,7 +69,9 @@ class TickAssembler:
         return imu, baro, gnss
 
     def end_at(self, t_ns: int) -> None:
-        """The flight ended at ``t_ns`` (touchdown or timeout event): samples after it will not come."""
+        """The flight ended at ``t_ns`` (touchdown or timeout event): samples after it will not come. (At
+        a timeout the sample at the end instant is delivered; a touchdown located exactly on a sample
+        instant — measure zero — would cost one forced tick.)"""
         self._end_ns = t_ns
         for p in self._pending.values():
             for want in (p.want_imu, p.want_baro, p.want_gnss):
@@ -101,6 +104,7 @@ class TickAssembler:
         self._add("gnss", t_ns, sample)
 
     def _add(self, kind: str, t_ns: int, sample: object) -> None:
+        self.lost.discard(kind)  # it is back
         k = self.tick_of(kind, t_ns)
         if k < self._next_k:
             return  # its tick was already released (forced): too late, dropped
@@ -113,7 +117,8 @@ class TickAssembler:
         getattr(p.tick, kind).append(sample)
 
     def _complete(self, p: _Pending) -> bool:
-        return not (p.want_imu or p.want_baro or p.want_gnss)
+        want = {"imu": p.want_imu, "baro": p.want_baro, "gnss": p.want_gnss}
+        return not any(w for kind, w in want.items() if kind not in self.lost)
 
     def ready(self) -> list[Tick]:
         """Complete ticks in order (each released once), samples sorted by stamp."""
@@ -125,14 +130,20 @@ class TickAssembler:
     def waiting_for(self) -> tuple[int, dict[str, int]] | None:
         """The oldest unreleased tick's stamp and how many samples of each kind it still misses."""
         p = self._pending.get(self._next_k)
-        if p is None:
+        if p is None or self._complete(p):
             return None
         return p.t_ns, {"imu": len(p.want_imu), "baro": len(p.want_baro), "gnss": len(p.want_gnss)}
 
     def force(self) -> Tick | None:
-        """Release the oldest announced tick as it is (after a timeout)."""
-        if self._next_k not in self._pending:
+        """Release the oldest announced tick as it is (after a timeout). A sensor kind of which the tick
+        expected samples but got none is marked lost: later ticks do not wait for it (a dead sensor costs
+        one timeout, not one per tick) until a sample of that kind arrives again."""
+        p = self._pending.get(self._next_k)
+        if p is None:
             return None
+        got = {"imu": p.tick.imu, "baro": p.tick.baro, "gnss": p.tick.gnss}
+        want = {"imu": p.want_imu, "baro": p.want_baro, "gnss": p.want_gnss}
+        self.lost.update(kind for kind in want if want[kind] and not got[kind])
         return self._release()
 
     def _release(self) -> Tick:

@@ -34,6 +34,7 @@ from vtvl_sim.summary import FlightSummary
 from vtvl_sim.tick_inputs import CMD, MOTOR, NAV, resolve_inputs
 
 EXIT_CONFIG, EXIT_GRAPH, EXIT_ABORT = 2, 3, 4
+LOST_GRACE_S = 0.01  # wall time a lost input gets each tick to show it is back
 
 
 class SimNode(Node):
@@ -70,6 +71,7 @@ class SimNode(Node):
             self.create_subscription(cv.Odometry, NAV, lambda m: self._offer(NAV, m, True), q),
         ]
         self.recorder_t_ns = -1
+        self.rt_missed = 0
         self.create_subscription(Clock, "/recorder/progress", self._on_progress, q)
         self.executor_ = SingleThreadedExecutor()
         self.executor_.add_node(self)
@@ -204,7 +206,14 @@ class SimNode(Node):
         rc, b = self.run_cfg, self.barrier
         wait_s = self.cfg.integration.tick_s if rc.realtime else rc.lockstep_timeout_s
         arrived = self._spin_until(lambda: b.ready(t_ns), wait_s)
-        timed_out = not arrived and not rc.realtime
+        if b.lost:  # a lost input that came back answers this tick within a moment: give it that moment
+            lost = list(b.lost)
+            self._spin_until(lambda: all(b.has(t, t_ns) for t in lost), min(LOST_GRACE_S, wait_s))
+        if rc.realtime:  # free-running: a fault once inputs have been missing for lockstep_timeout_s of ticks
+            self.rt_missed = 0 if arrived else self.rt_missed + 1
+            timed_out = self.rt_missed * self.cfg.integration.tick_s >= rc.lockstep_timeout_s
+        else:
+            timed_out = not arrived
         cmd, fire, events, ok = resolve_inputs(
             b, t_ns, timed_out, rc.lockstep_timeout_s, rc.on_timeout == "abort", fire
         )

@@ -60,6 +60,7 @@ class NavNode(Node):
             self.create_subscription(NavSatFix, "/gnss/fix", lambda m: self._gnss("fix", m), q)
             self.create_subscription(TwistWithCovarianceStamped, "/gnss/vel", lambda m: self._gnss("vel", m), q)
         self.waiting_since: float | None = None
+        self.waiting_tick: int | None = None
         self.create_timer(0.05, self.on_watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
 
     # -- inputs ---------------------------------------------------------------------------------------
@@ -95,17 +96,26 @@ class NavNode(Node):
     def flush(self) -> None:
         for tick in self.ticks.ready():
             self.publish(self.nav.step(tick))
-        self.waiting_since = time.monotonic() if self.ticks.waiting_for() else None
+        self._arm_watchdog()
+
+    def _arm_watchdog(self) -> None:
+        """The timeout runs from the moment the *oldest* incomplete tick became the oldest, not from the
+        last message (a stream of later ticks must not keep a stuck tick waiting)."""
+        w = self.ticks.waiting_for()
+        oldest = None if w is None else w[0]
+        if oldest != self.waiting_tick:
+            self.waiting_tick = oldest
+            self.waiting_since = None if oldest is None else time.monotonic()
 
     def on_watchdog(self) -> None:
         if self.waiting_since is None or time.monotonic() - self.waiting_since < self.cfg.lockstep.sample_timeout_s:
             return
         t_ns, missing = self.ticks.waiting_for() or (0, {})
         self.get_logger().warning(
-            f"tick {t_ns * 1e-9:.3f} s incomplete after "
-            f"{self.cfg.lockstep.sample_timeout_s} s (missing {missing}); going on degraded"
+            f"tick {t_ns * 1e-9:.3f} s incomplete after {self.cfg.lockstep.sample_timeout_s} s "
+            f"(missing {missing}); going on degraded"
         )
-        tick = self.ticks.force()
+        tick = self.ticks.force()  # a sensor that sent nothing this tick is then not awaited until it is back
         if tick is not None:
             self.publish(self.nav.step(tick))
         self.flush()
