@@ -46,9 +46,11 @@ def _spd(rng, n, scales):
 # ------------------------------------------------------------------------------------------- Jacobians
 @pytest.mark.parametrize(
     ("seed", "q_norm", "gyro_scale", "dt"),
-    [(0, 1.0, 1.0, 0.005), (1, 1.3, 3.0, 0.005), (2, 1.0, 1e-5, 0.005), (3, 0.8, 0.5, 0.05)],
+    [(0, 1.0, 1.0, 0.005), (1, 1.3, 3.0, 0.005), (2, 1.0, 1e-5, 0.005), (3, 0.8, 0.5, 0.05), (4, 1.1, 10.0, 0.05)],
 )
 def test_F_and_B_match_finite_differences(seed, q_norm, gyro_scale, dt):
+    """Analytic F, B vs central differences of f, including the mid-step-attitude terms of the velocity and
+    position rows (case 4: |ω| dt ~ 0.9 rad, so the mid-step rotation is far from the start or end attitude)."""
     rng = np.random.default_rng(seed)
     x = _random_state(rng, q_norm)
     gyro = rng.normal(size=3) * gyro_scale
@@ -63,8 +65,9 @@ def test_F_and_B_match_finite_differences(seed, q_norm, gyro_scale, dt):
 
 
 def test_process_model_matches_analytic_step():
-    """Constant body rate and a specific force with a known n-frame acceleration: exact quaternion step
-    ``q ⊗ exp(ω dt/2)`` (§6.3), Euler/Taylor position and velocity, earth rate subtracted (eq. 83)."""
+    """Constant body rate and a specific force with a known n-frame acceleration at the middle of the step:
+    exact quaternion step ``q ⊗ exp(ω dt/2)`` (§6.3), Euler/Taylor position and velocity with the specific
+    force rotated by the mid-step attitude ``R(q) Exp(ω dt/2)``, earth rate subtracted (eq. 83)."""
     rng = np.random.default_rng(4)
     q = normalize(rng.normal(size=4))
     omega = np.array([0.4, -0.7, 1.1])
@@ -73,8 +76,9 @@ def test_process_model_matches_analytic_step():
     ba, bg = np.array([0.05, -0.02, 0.01]), np.array([0.002, 0.001, -0.003])
     gyro = omega + rotate_inv(q, earth) + bg
     dt = 0.01
-    q1 = mul(q, exp_rotvec(omega * dt))  # attitude at the sample instant (end of the step)
-    accel = rotate_inv(q1, a_n - np.array([0, 0, -G0_M_S2])) + ba
+    q1 = mul(q, exp_rotvec(omega * dt))  # attitude at the end of the step
+    qm = mul(q, exp_rotvec(0.5 * omega * dt))  # mid-step attitude (the trapezoid-mean sample's instant)
+    accel = rotate_inv(qm, a_n - np.array([0, 0, -G0_M_S2])) + ba
     x = np.concatenate([[1.0, 2.0, 3.0], [0.5, -0.5, 2.0], q, ba, bg])
     xn, _, _, w = process_model(x, dt, gyro, accel, earth)
     np.testing.assert_allclose(w, omega, atol=1e-14)
@@ -82,6 +86,33 @@ def test_process_model_matches_analytic_step():
     np.testing.assert_allclose(xn[IX.V], x[IX.V] + a_n * dt, atol=1e-12)
     np.testing.assert_allclose(xn[IX.P], x[IX.P] + x[IX.V] * dt + 0.5 * a_n * dt**2, atol=1e-12)
     np.testing.assert_array_equal(xn[10:], x[10:])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_nominal_step_equals_the_riekf_strapdown(seed):
+    """Like-for-like comparison: with the same state and inputs, one EKF step and one RIEKF strapdown step give
+    the same position, velocity and attitude (same discretisation; only the error parameterisation differs)."""
+    from vtvl_nav.riekf import RIEKF
+
+    rng = np.random.default_rng(10 + seed)
+    x = _random_state(rng)
+    gyro = rng.normal(size=3) * 2.0
+    accel = rng.normal(size=3) * 5 + np.array([0, 0, 30.0])
+    cfg = NavConfig()
+    dt = 1.0 / 333.0
+    r = RIEKF(cfg)
+    r.initialize(x[IX.P], x[IX.V], x[IX.Q], x[IX.BA], x[IX.BG], np.eye(ERR.N) * 1e-4)
+    r.predict(dt, gyro, accel)
+    xe = process_model(x, dt, gyro, accel, earth_rate_n(cfg.site.latitude_rad))[0]
+    p, v, q = r.state()[0:3]
+    np.testing.assert_allclose(xe[IX.P], p, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(xe[IX.V], v, rtol=0, atol=1e-12)
+    assert np.linalg.norm(attitude_error(xe[IX.Q], q)) < 1e-14
+    # and the end-of-step attitude would differ by ~|f||ω|dt/2 in acceleration: the test can tell them apart
+    qe = mul(x[IX.Q], exp_rotvec(gyro * dt))
+    a_end = to_rotmat(qe) @ (accel - x[IX.BA])
+    a_mid = (xe[IX.V] - x[IX.V]) / dt + np.array([0, 0, G0_M_S2])
+    assert np.linalg.norm(a_end - a_mid) > 1e-3
 
 
 def test_baro_H_matches_finite_differences():
@@ -168,13 +199,14 @@ def test_process_noise_over_true_dt():
     np.testing.assert_allclose(f.x[IX.Q], q, atol=1e-16)
     vth, vdv, vbg, vba = imu_noise_variances(dt, cfg.imu)
     Pc = f.covariance_common()
-    # angle increment noise n_θ (n frame, var vth) rotates the specific force: δv = dt·(-[f_n]×)·n_θ + n_dv
+    # angle increment noise n_θ (n frame, var vth) over the step tilts the MID-step attitude by n_θ/2, which
+    # rotates the specific force: δv = (dt/2)·(-[f_n]×)·n_θ + n_dv, δp = (dt/2)·δv
     Sf = skew(f_n)
     np.testing.assert_allclose(Pc[ERR.TH, ERR.TH], vth * np.eye(3), rtol=1e-9, atol=1e-20)
-    np.testing.assert_allclose(Pc[ERR.V, ERR.TH], -dt * vth * Sf, rtol=1e-6, atol=1e-22)
-    np.testing.assert_allclose(Pc[ERR.V, ERR.V], vdv * np.eye(3) + dt**2 * vth * Sf @ Sf.T, rtol=1e-6, atol=1e-22)
+    np.testing.assert_allclose(Pc[ERR.V, ERR.TH], -dt / 2 * vth * Sf, rtol=1e-6, atol=1e-22)
+    np.testing.assert_allclose(Pc[ERR.V, ERR.V], vdv * np.eye(3) + dt**2 / 4 * vth * Sf @ Sf.T, rtol=1e-6, atol=1e-22)
     np.testing.assert_allclose(
-        Pc[ERR.P, ERR.P], dt**2 / 4 * (vdv * np.eye(3) + dt**2 * vth * Sf @ Sf.T), rtol=1e-6, atol=1e-24
+        Pc[ERR.P, ERR.P], dt**2 / 4 * (vdv * np.eye(3) + dt**2 / 4 * vth * Sf @ Sf.T), rtol=1e-6, atol=1e-24
     )
     np.testing.assert_allclose(Pc[ERR.BG, ERR.BG], vbg * np.eye(3), rtol=1e-12)
     np.testing.assert_allclose(Pc[ERR.BA, ERR.BA], vba * np.eye(3), rtol=1e-12)
@@ -289,7 +321,8 @@ def test_static_vehicle_estimates_gyro_bias_and_gravity_direction():
 
 def test_constant_rate_rotation_is_tracked():
     """The vehicle spins about its CG at a constant body rate (truth q(t) = q0 ⊗ exp(ω t/2)), at rest in
-    position. Attitude error stays small and consistent; the rotation makes every gyro-bias axis observable."""
+    position. Attitude error stays small and consistent; the rotation makes every gyro-bias axis observable.
+    Each step gets the mean of the samples at both ends of the interval, as the Navigator feeds it."""
     cfg = NavConfig()
     imu = _imu(13)
     omega = np.array([0.3, -0.2, 1.0])
@@ -300,11 +333,13 @@ def test_constant_rate_rotation_is_tracked():
     n = int(40 / dt)
     errs = np.empty((n, 3))
     sds = np.empty((n, 3))
+    g0, a0 = imu.sample(q0, omega, rotate_inv(q0, np.array([0, 0, G0_M_S2])))
     for k in range(n):
         t = (k + 1) * dt
         q_true = mul(q0, exp_rotvec(omega * t))
         g, a = imu.sample(q_true, omega, rotate_inv(q_true, np.array([0, 0, G0_M_S2])))
-        f.predict(dt, g, a)
+        f.predict(dt, 0.5 * (g0 + g), 0.5 * (a0 + a))
+        g0, a0 = g, a
         if k % 4 == 3:
             f.update_velocity(np.zeros(3), np.eye(3) * 1e-4, 1e6)
             f.update_position(np.zeros(3), np.eye(3) * 1e-4, 1e6)

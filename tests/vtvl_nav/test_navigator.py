@@ -291,3 +291,69 @@ def test_liftoff_during_the_alignment_ends_it_with_the_data_so_far():
     assert np.sqrt(np.mean(e[k, 2] ** 2)) < 0.5
     for i in k:
         np.linalg.cholesky(states[i].P)
+
+
+# ------------------------------------------------------------------------------------- output at the tick time
+def _state_arrays(s):
+    return [s.t_s, s.p_n, s.v_n, s.q_nb, s.omega_b, s.accel_bias_b, s.gyro_bias_b, s.P]
+
+
+@pytest.mark.parametrize("filt", ["riekf", "ekf"])
+def test_rate_dividing_the_tick_publishes_the_core_state_bit_for_bit(filt):
+    """200 Hz IMU at 50 Hz ticks: the last sample of each tick is at the tick time, so propagating the output to
+    the tick time must change nothing — the estimates equal those of a Navigator that publishes the core's own
+    state, bit for bit (tick stamps k·0.02 and sample stamps m/200 differ by round-off, which must not count)."""
+    from vtvl_nav.ekf import QuaternionEKF
+
+    make = RIEKF if filt == "riekf" else QuaternionEKF
+    fl = cached_flight(0)
+    a = Navigator(CFG, make(CFG))
+    b = Navigator(CFG, make(CFG), propagate_output=False)
+    for tick in fl.ticks:
+        sa, sb = a.step(tick), b.step(tick)
+        for xa, xb in zip(_state_arrays(sa), _state_arrays(sb), strict=True):
+            np.testing.assert_array_equal(xa, xb)
+        assert sa.mode == sb.mode
+
+
+def test_imu_rate_not_dividing_the_tick_publishes_the_state_at_the_tick_time():
+    """333 Hz IMU (sim and nav) at 50 Hz ticks: the last sample of a tick is up to 3 ms before the tick time.
+
+    The published position must refer to t_k: its error against the truth at t_k must not jump from tick to
+    tick by the motion over the sample-to-tick offset (``|v| (t_k - t_last)``, up to |v|/333 ≈ 0.15 m at
+    50 m/s). Reference: the truth at t_k; the tick-to-tick change of the error removes the slowly varying
+    filter error, leaving the timing error. The Navigator that publishes the state at the last sample shows
+    the effect (so the test can fail); the filter's own state is the same with and without the output
+    propagation (it is done on a copy)."""
+    rate = 333.0
+    vcfg = VehicleConfig()
+    vcfg = replace(vcfg, imu=replace(vcfg.imu, rate_hz=rate))
+    fl = fly(0, vcfg)
+    cfg = nav_config_for(vcfg)
+    assert cfg.imu.rate_hz == rate
+    a = Navigator(cfg, RIEKF(cfg))
+    b = Navigator(cfg, RIEKF(cfg), propagate_output=False)
+    sa, sb, offs = [], [], []
+    for tick in fl.ticks:
+        sa.append(a.step(tick))
+        sb.append(b.step(tick))
+        np.testing.assert_array_equal(a.core.x, b.core.x)  # the core itself is not disturbed
+        np.testing.assert_array_equal(a.core.P, b.core.P)
+        offs.append(tick.t_s - tick.imu[-1].t_s if tick.imu else 0.0)
+    assert max(offs) > 0.5 / rate  # the case under test does occur
+    assert all(s.t_s == tick.t_s for s, tick in zip(sa, fl.ticks, strict=True))
+    ea = fl.p_n - np.array([s.p_n for s in sa])
+    eb = fl.p_n - np.array([s.p_n for s in sb])
+    speed = np.linalg.norm(fl.v_n, axis=1)
+    k = np.flatnonzero((speed[1:] > 20.0) & (speed[:-1] > 20.0)) + 1  # fast part of the flight
+    k = k[k < len(fl.ticks) - 1]  # the last tick's truth is at the touchdown instant, not at t_k
+    motion = speed[k] / rate  # motion over one IMU period at each tick, m
+    da = np.linalg.norm(ea[k] - ea[k - 1], axis=1)
+    db = np.linalg.norm(eb[k] - eb[k - 1], axis=1)
+    # without the propagation the error jumps by a good part of the per-sample motion
+    assert np.max(db / motion) > 0.5
+    assert np.sqrt(np.mean(db**2)) > 0.25 * np.sqrt(np.mean(motion**2))
+    # with it, the error changes from tick to tick by well under that motion (what is left is the filter's
+    # own tick-to-tick correction by the barometer, a few mm)
+    assert np.max(da / motion) < 0.1
+    assert np.sqrt(np.mean(da**2)) < 0.05 * np.sqrt(np.mean(motion**2))

@@ -13,8 +13,10 @@ Process model ``x_{k+1} = f(x_k, u_k)`` (Euler discretisation of the Fourth Mode
 * ``ω = ω_m - b_g - R^T ω_ie^n``          body rate w.r.t. n, earth-rate compensated (eqs. 83-84)
 * ``q+ = n(q̄ ⊗ exp(ω dt / 2))`` with ``n(r) = r / |r|`` (§6.3's norm-preserving update, then normalised
   against round-off)
-* ``a^n = R(q+) (a_m - b_a) + g^n``, ``g^n = [0, 0, -g0]``   (eq. 85 solved for the acceleration; the
-  sample is taken at the END of the step, so it is rotated with the attitude of that instant)
+* ``a^n = R(q_m) (a_m - b_a) + g^n``, ``g^n = [0, 0, -g0]``, ``q_m = q̄ ⊗ exp(ω dt / 4)`` (eq. 85 solved
+  for the acceleration; the Navigator passes the mean of the samples at both ends of the step, which
+  belongs to the middle of the step, so it is rotated with the mid-step attitude ``R(q̄) Exp(ω dt / 2)`` —
+  the same second-order discretisation as the RIEKF, :func:`vtvl_nav.riekf.predict_kernel`)
 * ``p+ = p + v dt + a^n dt²/2``, ``v+ = v + a^n dt``
 * ``b_a+ = b_a``, ``b_g+ = b_g`` (random walks in the process noise).
 
@@ -186,8 +188,11 @@ def _propagate(x, dt, gyro, accel, earth_n, g):
     sr = math.sqrt(rq[0] * rq[0] + rq[1] * rq[1] + rq[2] * rq[2] + rq[3] * rq[3])
     qn = rq / sr
     nr = (np.eye(4) - np.outer(qn, qn)) / sr  # ∂n(r)/∂r
-    # the specific force is sampled at the end of the step: rotate it with the attitude of that instant
-    rn = _rotmat(qn)
+    # the (trapezoid-mean) specific force belongs to the middle of the step: rotate it with the mid-step
+    # attitude q_m = q̄ ⊗ exp(ω dt/4) (unit by construction: a product of unit quaternions)
+    em, dem = _exp_half_and_jac(omega * (0.5 * dt))
+    qm = _qleft(qb) @ em
+    rn = _rotmat(qm)
     a_n = rn @ fb
     a_n[2] -= g
 
@@ -204,9 +209,11 @@ def _propagate(x, dt, gyro, accel, earth_n, g):
     dr_dq = _qright(e) @ nq + dr_dw @ dw_dq
     dqn_dq = nr @ dr_dq  # ∂q+/∂q
     dqn_dw = nr @ dr_dw  # ∂q+/∂ω = ∂q+/∂ω_m = -∂q+/∂b_g
-    dR = _drot(qn, fb, False)  # ∂(R(q+) f)/∂q+
-    da_dq = dR @ dqn_dq  # ∂a^n/∂q
-    da_dw = dR @ dqn_dw  # ∂a^n/∂ω
+    dm_dw = (_qleft(qb) @ dem) * (0.5 * dt)  # ∂q_m/∂ω
+    dm_dq = _qright(em) @ nq + dm_dw @ dw_dq  # ∂q_m/∂q
+    dR = _drot(qm, fb, False)  # ∂(R(q_m) f)/∂q_m
+    da_dq = dR @ dm_dq  # ∂a^n/∂q
+    da_dw = dR @ dm_dw  # ∂a^n/∂ω
     for i in range(3):
         F[i, 3 + i] = dt
         for j in range(4):

@@ -13,6 +13,12 @@ a barometer sample of the same stamp), GNSS fixes after them:
   (``imu_gap`` when ``dt > 1.5 / rate``). The core's predict over ``(t_{k-1}, t_k]`` gets the mean of the
   samples at both ends (trapezoid: second order, no latency; a first-order hold of either end would leave a
   velocity error of ``Δf dt / 2`` after every thrust transient, ~0.07 m/s at ignition);
+* the published state refers to the tick time ``t_k``: when the last accepted sample is older than ``t_k``
+  by less than one IMU period (an IMU rate that does not divide the tick, e.g. 333 Hz at 50 Hz ticks) a
+  COPY of the core is propagated over ``(t_last, t_k]`` holding the last sample and published; the core
+  itself stays at ``t_last`` and the next tick continues from the real next sample. When the rate divides
+  the tick, ``t_last = t_k`` and nothing extra happens; a shortfall of a period or more (samples lost, or
+  the end of the data at touchdown) is not extrapolated (a tick with no sample at all is degraded, below);
 * a tick without any accepted IMU sample (after alignment) is *degraded*: the state is propagated to the
   tick time by holding the last good sample (constant specific force and rate; the covariance grows with
   the IMU noise over the held interval) and published with mode ``"degraded"``;
@@ -28,6 +34,7 @@ a barometer sample of the same stamp), GNSS fixes after them:
 
 from __future__ import annotations
 
+import copy
 import math
 from collections import deque
 
@@ -53,6 +60,10 @@ BARO_FORCE_AFTER = 25
 _PAD_Z_VAR_M2 = 1.0e4
 """Variance given to the vertical component of the pad-position pseudo-measurement (no information: the
 CG height on the pad is not known to the nav; the barometer provides z)."""
+
+_OUTPUT_DT_MIN_S = 1.0e-9
+"""The published state is propagated to the tick time only when the core's state is older than this, s (tick
+and sample stamps computed on different grids may differ by round-off, e.g. 3 · 0.02 vs 12 / 200)."""
 
 _HIST_S = 3.0
 """Length of the nominal-state history kept for the GNSS latency compensation, s."""
@@ -187,6 +198,10 @@ class Navigator:
         Navigation parameters.
     core : FilterCore
         The filter (``RIEKF``, ``EKF``, ...). It is initialised by the Navigator at the end of alignment.
+    propagate_output : bool
+        Publish the state propagated to the tick time (a copy of the core, holding the last IMU sample) when
+        the last sample is older than the tick by less than one IMU period (default). ``False`` publishes the
+        state at the last sample (for comparisons only).
 
     Attributes
     ----------
@@ -199,9 +214,10 @@ class Navigator:
         Stamp of the first IMU sample of the run that declared liftoff, s.
     """
 
-    def __init__(self, cfg: NavConfig, core: FilterCore):
+    def __init__(self, cfg: NavConfig, core: FilterCore, *, propagate_output: bool = True):
         self.cfg = cfg
         self.core = core
+        self.propagate_output = bool(propagate_output)
         self.mode = "aligning"
         self.counters: dict[str, int] = dict.fromkeys(COUNTER_NAMES, 0)
         self.liftoff_t_s: float | None = None
@@ -243,7 +259,8 @@ class Navigator:
         Returns
         -------
         NavState
-            The estimate at the last processed instant (``t_s`` = tick time), its covariance in the common
+            The estimate at the tick time ``t_s`` (propagated from the last IMU sample with that sample held,
+            on a copy of the core, when the sample is older than the tick), its covariance in the common
             coordinates, the mode and the counters.
         """
         events = [(float(s.t_s), 0, s) for s in tick.imu] + [(float(s.t_s), 1, s) for s in tick.baro]
@@ -448,13 +465,29 @@ class Navigator:
         a = (t - t0) / (t1 - t0) if t1 > t0 else 0.0
         return p0 + a * (p1 - p0), v0 + a * (v1 - v0)
 
+    def _output_core(self, t: float) -> FilterCore:
+        """The core whose state is published at ``t``: the core itself when its state refers to ``t``, else a
+        copy propagated over ``(t_state, t]`` holding the last IMU sample (the core is not touched)."""
+        core = self.core
+        if not self.propagate_output or self._t_state is None or self._last_imu is None:
+            return core
+        dt = t - self._t_state
+        # only the offset of a regular sample grid from the tick (< one period): a longer shortfall means the
+        # samples stopped or were lost (end of the flight, a dropout) — not extrapolated, as before
+        if not (_OUTPUT_DT_MIN_S < dt < 1.0 / self.cfg.imu.rate_hz - _OUTPUT_DT_MIN_S):
+            return core
+        out = copy.deepcopy(core, {id(self.cfg): self.cfg})
+        out.predict(dt, *self._last_imu)
+        return out
+
     def _nav_state(self, t: float, mode: str) -> NavState:
         if self.initialized:
-            p, v, q, ba, bg = self.core.state()
-            if self._omega_stale:  # compensated rate of the latest sample with the current bias estimate
+            core = self._output_core(t)
+            p, v, q, ba, bg = core.state()
+            if self._omega_stale or core is not self.core:  # rate of the latest sample, current bias estimate
                 self._omega_b = self._last_imu[0] - bg - rotate_inv(q, self._earth_n)
-                self._omega_stale = False
-            P = self.core.covariance_common()
+                self._omega_stale = core is not self.core  # recompute next time from the core's own estimate
+            P = core.covariance_common()
         else:
             cfg = self.cfg
             p, v, ba, bg = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
