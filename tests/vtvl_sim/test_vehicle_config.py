@@ -37,6 +37,16 @@ def _area(cfg):
     return math.pi * cfg.airframe.body_diameter_m**2 / 4
 
 
+@pytest.fixture(scope="module")
+def aero(cfg, f15) -> sizing.AeroDrag:
+    """The plant's aerodynamics as the sizing uses it (docs/vehicle.md: all documented margins)."""
+    return sizing.AeroDrag.from_config(cfg, f15, f15)
+
+
+CD_CHECK = 0.5
+"""A constant drag coefficient for the closed-form checks of the integrators (not a vehicle figure)."""
+
+
 # ---------------------------------------------------------------- the file
 
 
@@ -184,7 +194,7 @@ def test_vacuum_ascent_matches_rocket_equation(cfg, f15):
 
 def test_drag_coast_matches_closed_form(cfg, f15):
     other = cfg.airframe.dry_mass_kg + f15.loaded_mass_kg
-    cda = sizing.CD_ASCENT * _area(cfg)
+    cda = CD_CHECK * _area(cfg)
     a = sizing.ascent(other, f15, cda)
     vac = sizing.ascent(other, f15)
     assert a.apogee_m < vac.apogee_m and a.burnout_velocity_m_s < vac.burnout_velocity_m_s
@@ -196,7 +206,7 @@ def test_drag_coast_matches_closed_form(cfg, f15):
 
 def test_drag_ascent_burn_against_independent_rk4(cfg, f15):
     other = cfg.airframe.dry_mass_kg + f15.loaded_mass_kg
-    cda = sizing.CD_ASCENT * _area(cfg)
+    cda = CD_CHECK * _area(cfg)
     a = sizing.ascent(other, f15, cda)
     dt = 1e-4
     t, h, v = a.liftoff_time_s, 0.0, 0.0
@@ -238,11 +248,13 @@ def test_vacuum_landing_burn_against_rocket_equation(cfg, f15):
 
 def test_drag_landing_ignition_ends_at_rest(cfg, f15):
     other = cfg.airframe.dry_mass_kg + f15.casing_mass_kg
-    cda = sizing.CD_DESCENT * _area(cfg)
+    cda = 0.9 * _area(cfg)
     sol = sizing.landing_ignition(other, f15, cda, k=0.85)
+    # the ignition state comes from a backward integration; the forward burn from it must end at rest on the
+    # ground (both DOP853 at rtol 1e-10, so they agree to ~1e-10 m)
     r = sizing.landing_burn(other, f15, -sol.ignition_speed_m_s, cda, k=0.85)
     assert r.final_velocity_m_s == pytest.approx(0.0, abs=1e-6)
-    assert -r.height_change_m == pytest.approx(sol.ignition_height_m, rel=1e-12)
+    assert -r.height_change_m == pytest.approx(sol.ignition_height_m, abs=1e-7)
 
 
 @pytest.mark.parametrize("cda", [0.0, 0.004])
@@ -280,20 +292,23 @@ def test_reference_vehicle_lifts_off_cleanly(cfg, f15):
     assert np.all(f15.thrust(ts[late]) > 1.7 * w[late])
 
 
-def test_reference_vehicle_landing_feasible_with_surplus(cfg, f15):
+def test_reference_vehicle_landing_feasible_with_surplus(cfg, f15, aero):
     d = cfg.landing_motor.ignition_delay_s
     vac = sizing.feasibility(cfg.airframe.dry_mass_kg, f15, f15, d)
     assert vac.feasible and vac.apogee_margin_m > 20.0 and vac.delta_v_surplus_m_s > 4.0
     assert 0.0 < math.degrees(vac.tilt_rad) < 25.0
-    area = _area(cfg)
-    drag = sizing.feasibility(cfg.airframe.dry_mass_kg, f15, f15, d, sizing.CD_ASCENT * area, sizing.CD_DESCENT * area)
+    drag = sizing.feasibility(cfg.airframe.dry_mass_kg, f15, f15, d, aero, aero)
     assert drag.feasible and drag.delta_v_surplus_m_s > 10.0 and math.degrees(drag.tilt_rad) < 36.0
-    # the constant-tilt solution really lands: vertical burn with k from the actual fall speed ends at rest
+    # with the plant's aero the vertical burn's ignition speed is above the tail-first terminal speed: no
+    # apogee is too high (the required apogee is unbounded)
+    m_l = drag.landing_mass_kg
+    assert aero.force_n(-drag.vertical.ignition_speed_m_s, 0.0) > m_l * G
+    assert drag.required_apogee_m == math.inf
+    # the constant-tilt solution really lands: a forward burn with k from the actual fall speed ends at rest
     other = cfg.airframe.dry_mass_kg + f15.casing_mass_kg
-    v_ign = sizing.fall_to_height(
-        drag.landing_mass_kg, drag.ascent.apogee_m - drag.ignition_height_m, sizing.CD_DESCENT * area
-    )
-    r = sizing.landing_burn(other, f15, -v_ign, sizing.CD_DESCENT * area, k=drag.up_fraction)
+    v_ign = sizing.fall_speed_at(drag.landing_mass_kg, drag.ascent.apogee_m, drag.ignition_height_m, aero)
+    assert v_ign == pytest.approx(drag.ignition_speed_m_s, rel=1e-7)
+    r = sizing.landing_burn(other, f15, -v_ign, aero, k=drag.up_fraction, h0_m=drag.ignition_height_m)
     assert r.final_velocity_m_s == pytest.approx(0.0, abs=1e-5)
     assert drag.ignition_height_m + r.height_change_m == pytest.approx(0.0, abs=1e-4)
     # the fire command precedes ignition by the delay on the free fall (vacuum: closed form)
@@ -301,6 +316,17 @@ def test_reference_vehicle_landing_feasible_with_surplus(cfg, f15):
     assert vac.command_speed_m_s == pytest.approx(v_i - G * d, rel=1e-9)
     assert vac.command_height_m == pytest.approx(h_i + v_i * d - 0.5 * G * d * d, rel=1e-9)
     assert vac.command_height_m < vac.ascent.apogee_m
+    # with drag: falling on from the command state for the delay reaches the ignition state
+    m = drag.landing_mass_kg
+    sol = solve_ivp(
+        lambda t, y: [y[1], -G + aero.force_n(y[1], y[0]) / m],
+        (0.0, d),
+        [drag.command_height_m, -drag.command_speed_m_s],
+        rtol=1e-11,
+        atol=1e-11,
+    )
+    assert sol.y[0, -1] == pytest.approx(drag.ignition_height_m, abs=1e-6)
+    assert -sol.y[1, -1] == pytest.approx(drag.ignition_speed_m_s, abs=1e-6)
 
 
 def _scaled(motor, s):
@@ -308,11 +334,11 @@ def _scaled(motor, s):
     return dataclasses.replace(motor, thrust_n=f, cum_impulse_ns=cumulative_impulse(motor.time_s, f))
 
 
-def test_reference_vehicle_tolerates_motor_dispersion_with_drag(cfg, f15):
-    area = _area(cfg)
+def test_reference_vehicle_tolerates_motor_dispersion_with_drag(cfg, f15, aero):
     hot, weak = _scaled(f15, 1.10), _scaled(f15, 0.90)
-    f = sizing.feasibility(cfg.airframe.dry_mass_kg, hot, weak, 0.1, sizing.CD_ASCENT * area, sizing.CD_DESCENT * area)
-    assert f.feasible and f.delta_v_surplus_m_s > 1.0
+    f = sizing.feasibility(cfg.airframe.dry_mass_kg, hot, weak, 0.1, aero, aero)
+    assert f.feasible and f.delta_v_surplus_m_s > 2.5
+    assert sizing.scaled_motor(f15, 1.1).total_impulse_ns == pytest.approx(hot.total_impulse_ns, rel=1e-12)
     # and the documented limitation: without drag a 5 % hot / 5 % weak pair is a shortfall
     g = sizing.feasibility(cfg.airframe.dry_mass_kg, _scaled(f15, 1.05), _scaled(f15, 0.95), 0.1)
     assert not g.feasible and g.delta_v_surplus_m_s < 0.0
@@ -321,3 +347,132 @@ def test_reference_vehicle_tolerates_motor_dispersion_with_drag(cfg, f15):
 def test_heavier_vehicle_has_less_surplus(f15):
     s = [sizing.feasibility(m, f15, f15).delta_v_surplus_m_s for m in (0.45, 0.55, 0.65)]
     assert s[0] > s[1] > s[2] > 0.0
+
+
+# ---------------------------------------------------------------- the sizing's drag is the plant's aerodynamics
+
+
+def test_aero_drag_is_the_plants_axial_force(cfg, aero):
+    from vtvl_common.atmosphere import isa
+    from vtvl_sim.aero import AP_L_TOTAL, aero_forces_moments, axial_force_coefficient
+
+    atm = cfg.atmosphere
+    assert aero.base_altitude_m == pytest.approx(atm.pad_altitude_m + 0.2028, abs=1e-4)  # CG on the pad
+    for v, h in [(30.0, 0.0), (12.0, 80.0), (-25.0, 60.0), (-45.0, 5.0)]:
+        alt = aero.base_altitude_m + h  # pad altitude + CG on the pad + height
+        _t, _p, rho, a_snd, mu = isa(alt, atm.sea_level_pressure_pa, atm.sea_level_temperature_k)
+        # drag opposes the motion: down while climbing, up while falling (tail-first, alpha = 180 deg)
+        f = aero.force_n(v, h)
+        assert math.copysign(1.0, f) == -math.copysign(1.0, v)
+        alpha = 0.0 if v > 0 else math.pi
+        ca = axial_force_coefficient(alpha, abs(v) / a_snd, rho * abs(v) * aero.params[AP_L_TOTAL] / mu, aero.params)
+        assert f == pytest.approx(-0.5 * rho * v * abs(v) * _area(cfg) * abs(ca), rel=1e-12)
+        # the 6-DOF call with the vehicle's CG anywhere gives the same axial force and no lateral force
+        for cg in (0.1, 0.3):
+            fb, _mb = aero_forces_moments(np.array([0.0, 0.0, v]), np.zeros(3), rho, a_snd, mu, cg, aero.params)
+            assert fb[2] == pytest.approx(f, rel=1e-14) and fb[0] == 0.0 and fb[1] == 0.0
+    # the figures of docs/aero.md: ~0.31 nose-first at 30 m/s, ~1.05 tail-first
+    assert aero.axial_coefficient(30.0, 0.0) == pytest.approx(0.314, abs=0.005)
+    assert aero.axial_coefficient(-30.0, 0.0) == pytest.approx(1.05, abs=0.01)
+
+
+class _PlainQuadratic:
+    """Constant-CdA drag that is not a QuadraticDrag, so the sizing takes its numerical (general) paths."""
+
+    def __init__(self, cda, rho=sizing.RHO0):
+        self.cda, self.rho = cda, rho
+
+    def force_n(self, v, h):
+        return -0.5 * self.rho * self.cda * v * abs(v)
+
+
+def test_numerical_fall_and_burn_paths_match_closed_forms(cfg, f15):
+    cda = 0.9 * _area(cfg)
+    num, closed = _PlainQuadratic(cda), sizing.QuadraticDrag(cda)
+    m = 0.694
+    for top, h in [(116.0, 48.0), (80.0, 0.0), (30.0, 29.0)]:
+        v_c = sizing.fall_to_height(m, top - h, cda)
+        assert sizing.fall_speed_at(m, top, h, closed) == pytest.approx(v_c, rel=1e-12)
+        assert sizing.fall_speed_at(m, top, h, num) == pytest.approx(v_c, rel=1e-8)
+        assert sizing.fall_top_for_state(m, h, v_c, num) == pytest.approx(top, abs=1e-6)
+    vt = math.sqrt(2 * m * G / (sizing.RHO0 * cda))
+    assert sizing.fall_top_for_state(m, 40.0, 1.01 * vt, num) == math.inf
+    other = cfg.airframe.dry_mass_kg + f15.casing_mass_kg
+    a = sizing.landing_ignition(other, f15, num, k=0.85)
+    b = sizing.landing_ignition(other, f15, cda, k=0.85)
+    assert a == b  # a float CdA and any constant-CdA object take the same (backward-integration) path
+    fa = sizing.feasibility(cfg.airframe.dry_mass_kg, f15, f15, 0.1, _PlainQuadratic(0.5 * _area(cfg)), num)
+    fb = sizing.feasibility(cfg.airframe.dry_mass_kg, f15, f15, 0.1, 0.5 * _area(cfg), cda)
+    assert fa.up_fraction == pytest.approx(fb.up_fraction, rel=1e-7)
+    assert fa.required_apogee_m == pytest.approx(fb.required_apogee_m, rel=1e-7)
+    assert fa.command_height_m == pytest.approx(fb.command_height_m, abs=1e-5)
+    assert fa.command_speed_m_s == pytest.approx(fb.command_speed_m_s, abs=1e-5)
+
+
+def test_aero_landing_ignition_ends_at_rest_on_the_ground(cfg, f15, aero):
+    other = cfg.airframe.dry_mass_kg + f15.casing_mass_kg
+    for k in (1.0, 0.85):
+        sol = sizing.landing_ignition(other, f15, aero, k=k)
+        assert sol.ignition_speed_m_s > sol.delta_v_m_s  # drag helps the burn
+        r = sizing.landing_burn(other, f15, -sol.ignition_speed_m_s, aero, k=k, h0_m=sol.ignition_height_m)
+        assert r.final_velocity_m_s == pytest.approx(0.0, abs=1e-6)
+        assert sol.ignition_height_m + r.height_change_m == pytest.approx(0.0, abs=1e-6)
+
+
+def _plant_ballistic_flight(cfg):
+    """Fly the 6-DOF plant with no commands and no landing burn: (liftoff t, apogee event, descent samples)."""
+    from vtvl_sim.plant import Plant
+
+    plant = Plant.from_config(cfg, CONFIG, seed=0)
+    events, down = {}, []
+    while True:
+        out = plant.step(np.zeros(3), False)
+        for e in out.events:
+            events[e.name] = e
+        tr = out.truth
+        assert np.all(tr.p_n[:2] == 0.0) and abs(tr.q_nb[0]) == 1.0  # perfectly vertical, no rotation
+        if "apogee" in events and not out.done:
+            down.append((tr.p_n[2], -tr.v_n[2]))
+        if out.done:
+            return events, np.array(down)
+
+
+@pytest.mark.parametrize("aero_on", [True, False])
+def test_sizing_matches_6dof_plant_in_vertical_flight(cfg, f15, aero, aero_on):
+    """The 1-D sizing and the 6-DOF plant agree on a vertical flight (no wind, no commands, no landing burn).
+
+    In perfectly vertical flight the plant has no lateral force, no moment and no rotation; its mass and
+    thrust are those of the sizing (massprops: propellant in proportion to impulse), its aero force is
+    AeroDrag's. The plant's position is the centre of mass, which sits on the pad at ``cg(t)`` until liftoff
+    (the CG climbs ~0.1 mm inside the airframe while the motor burns on the pad), so the sizing's height is
+    the plant's CG height minus the CG height at liftoff. What remains is the plant's fixed-step RK4
+    (2 ms) against DOP853 at 1e-10: measured 4e-5 m on the apogee (3.5e-7), 6e-7 s on its time, and it
+    vanishes (< 1e-8 m) at a 1 ms step. The tolerances (1 mm, 0.1 ms, 1e-5 on the fall speed) are well
+    above that and far below what a model difference would give: 1 % on C_A moves the apogee by ~0.12 m.
+    """
+    from vtvl_sim.massprops import mass_properties, massprops_params
+
+    c = dataclasses.replace(cfg, aero_enabled=aero_on)
+    assert c.wind.speed_m_s == 0.0
+    drag = aero if aero_on else None
+    other = c.airframe.dry_mass_kg + f15.loaded_mass_kg
+    a = sizing.ascent(other, f15, drag)
+    events, down = _plant_ballistic_flight(c)
+    hold = c.integration.pad_hold_s
+    assert events["liftoff"].t_s - hold == pytest.approx(a.liftoff_time_s, abs=1e-7)
+    mp = massprops_params(c.airframe, f15, c.ascent_motor.aft_end_from_tail_m, f15, c.landing_motor.aft_end_from_tail_m)
+    cg_lo = mass_properties(f15.impulse(a.liftoff_time_s), 0.0, mp)[1]
+    assert cg_lo - mass_properties(0.0, 0.0, mp)[1] == pytest.approx(1.2e-4, rel=0.2)  # the on-pad CG climb
+    h_ap = events["apogee"].values["altitude_m"] - cg_lo
+    assert h_ap == pytest.approx(a.apogee_m, abs=1e-3)
+    assert events["apogee"].t_s - hold == pytest.approx(a.apogee_time_s, abs=1e-4)
+    assert events["ascent_burnout"].values["vertical_speed_m_s"] == pytest.approx(a.burnout_velocity_m_s, rel=1e-5)
+    # fall speed at the descent's ticks, from the sizing's apogee (>= 10 m below it: near the top
+    # dv/v = dh_apogee / (2 drop) magnifies the ~4e-5 m apogee residual)
+    m_fall = c.airframe.dry_mass_kg + f15.casing_mass_kg + f15.loaded_mass_kg
+    sel = down[(down[:, 0] - cg_lo > 1.0) & (a.apogee_m - (down[:, 0] - cg_lo) > 10.0)]
+    assert len(sel) > 100
+    for z, v in sel[::10]:
+        assert v == pytest.approx(sizing.fall_speed_at(m_fall, a.apogee_m, z - cg_lo, drag), rel=1e-5)
+    if aero_on:  # the old sizing assumption (Cd 0.5 / 0.9) is several metres off the plant
+        assert sizing.ascent(other, f15, CD_CHECK * _area(cfg)).apogee_m < h_ap - 5.0

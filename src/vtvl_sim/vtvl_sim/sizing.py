@@ -5,12 +5,21 @@ check that the documented margins hold. ROS-free; nothing here is on the sim's h
 
 Vertical model (paper eq. 49 with an optional drag term)::
 
-    dh/dt = v,   dv/dt = k * F(t_m) / m(t_m) - g - D(v) / m,   D(v) = 0.5 * rho * CdA * v * |v|
+    dh/dt = v,   dv/dt = k * F(t_m) / m(t_m) - g + F_aero(v, h) / m
 
 ``h`` is height above the pad (m), ``v`` vertical velocity (m/s, up positive), ``F`` the motor thrust
 (linear interpolation of the ``.eng`` curve), ``m`` the vehicle mass with the motor's propellant burning in
-proportion to delivered impulse, and ``k = cos(tilt)`` the fraction of thrust that points up (1: vertical).
-Density ``rho`` is constant (the flight stays below ~200 m, where ISA density changes by < 2 %).
+proportion to delivered impulse (as :mod:`vtvl_sim.massprops`), and ``k = cos(tilt)`` the fraction of thrust
+that points up (1: vertical). ``F_aero`` is the vertical aerodynamic force (up positive), one of:
+
+* ``None`` / ``0.0``: vacuum;
+* :class:`AeroDrag`: the plant's own aerodynamics, :func:`vtvl_sim.aero.aero_forces_moments` called with a
+  purely axial airspeed ``(0, 0, v)`` (the vehicle stays nose-up: ``alpha = 0`` going up, ``alpha = 180 deg``
+  tail-first coming down) and the ISA state (:func:`vtvl_common.atmosphere.isa`) at the current altitude,
+  so ``C_A`` follows the Reynolds and Mach numbers exactly as in the 6-DOF plant. This is what the sizing
+  report and the documented margins use;
+* a float ``CdA`` (m^2) or :class:`QuadraticDrag`: ``-0.5 rho CdA v |v|`` with constant ``rho``, which has
+  closed-form fall solutions (kept for checks and quick trades).
 
 Landing (paper §5.1): a solid motor's burn changes the velocity by a fixed amount, so for a vertical burn
 there is exactly one ignition state (height, downward speed) from which the burn ends at zero speed on the
@@ -27,14 +36,21 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
+from vtvl_common.atmosphere import isa
+from vtvl_sim.aero import aero_forces_moments, aero_params
+from vtvl_sim.config import AirframeConfig, AtmosphereConfig, VehicleConfig
+from vtvl_sim.massprops import mass_properties, massprops_params
 from vtvl_sim.motor import EngMotor, impulse_at, thrust_at
 
 __all__ = [
     "G0",
     "RHO0",
+    "QuadraticDrag",
+    "AeroDrag",
     "AscentResult",
     "BurnResult",
     "LandingSolution",
@@ -54,6 +70,10 @@ __all__ = [
     "combine",
     "reference_dry_parts",
     "motor_part",
+    "fall_speed_at",
+    "fall_top_for_state",
+    "scaled_motor",
+    "TRADE_DRY_MASSES_KG",
     "report",
 ]
 
@@ -71,8 +91,118 @@ def _motor_mass(motor: EngMotor, t_m: float) -> float:
     return motor.loaded_mass_kg - motor.propellant_mass_kg * imp / motor.total_impulse_ns
 
 
-def _drag_acc(v: float, mass: float, cd_area_m2: float, rho: float) -> float:
-    return -0.5 * rho * cd_area_m2 * v * abs(v) / mass
+@dataclass(frozen=True)
+class QuadraticDrag:
+    """Constant-coefficient drag ``F = -0.5 rho CdA v |v|`` at constant density (closed-form falls).
+
+    Attributes
+    ----------
+    cd_area_m2 : float
+        Drag coefficient times reference area, m^2.
+    rho_kg_m3 : float
+        Air density, kg/m^3.
+    """
+
+    cd_area_m2: float
+    rho_kg_m3: float = RHO0
+
+    def force_n(self, v_m_s: float, h_m: float) -> float:
+        """Vertical aerodynamic force, N (up positive), at vertical velocity ``v_m_s`` (up positive)."""
+        return -0.5 * self.rho_kg_m3 * self.cd_area_m2 * v_m_s * abs(v_m_s)
+
+
+@njit(cache=True)
+def _aero_vertical_force(v_m_s, altitude_m, p0_pa, t0_k, cg_from_tail_m, params, v_air_b, omega_b):
+    """Body-z aerodynamic force (N) of a nose-up vehicle in vertical flight at ``v_m_s`` (up positive)."""
+    _t, _p, rho, a_sound, mu = isa(altitude_m, p0_pa, t0_k)
+    v_air_b[0] = 0.0
+    v_air_b[1] = 0.0
+    v_air_b[2] = v_m_s
+    f_b, _m_b = aero_forces_moments(v_air_b, omega_b, rho, a_sound, mu, cg_from_tail_m, params)
+    return f_b[2]
+
+
+class AeroDrag:
+    """Vertical aerodynamic force of the plant's aero model (:mod:`vtvl_sim.aero`) on a nose-up vehicle.
+
+    ``force_n(v, h)`` is the body-z force of :func:`vtvl_sim.aero.aero_forces_moments` for the airspeed
+    ``v_air_b = (0, 0, v)`` (no wind, no rotation; nose up, so body z is vertical): ``alpha = 0`` for
+    ``v > 0`` (nose-first ascent) and ``alpha = 180 deg`` for ``v < 0`` (tail-first descent), with the ISA
+    density, speed of sound and viscosity at ``pad_altitude_m + altitude_offset_m + h``. With a purely axial
+    airspeed the lateral forces and all moments vanish and the axial force does not depend on the centre of
+    mass, so this is exactly the 6-DOF plant's aerodynamic force in perfectly vertical flight.
+
+    Parameters
+    ----------
+    airframe : AirframeConfig
+        Geometry and roughness (:func:`vtvl_sim.aero.aero_params`).
+    atmosphere : AtmosphereConfig
+        Pad altitude and ISA sea-level state.
+    altitude_offset_m : float
+        Height of the sizing's ``h = 0`` point above the pad, m. The plant's position is the centre of mass,
+        which sits ``cg_from_tail`` above the pad before liftoff; :meth:`from_config` uses that.
+    cg_from_tail_m : float
+        Passed to the aero call (moment reference only; it does not change the axial force), m from tail.
+    """
+
+    def __init__(
+        self,
+        airframe: AirframeConfig,
+        atmosphere: AtmosphereConfig | None = None,
+        altitude_offset_m: float = 0.0,
+        cg_from_tail_m: float | None = None,
+    ):
+        atm = atmosphere if atmosphere is not None else AtmosphereConfig()
+        self.params = np.ascontiguousarray(aero_params(airframe), dtype=np.float64)
+        self.a_ref_m2 = math.pi * airframe.body_diameter_m**2 / 4
+        self.p0_pa = float(atm.sea_level_pressure_pa)
+        self.t0_k = float(atm.sea_level_temperature_k)
+        self.base_altitude_m = float(atm.pad_altitude_m) + float(altitude_offset_m)
+        self.cg_from_tail_m = float(airframe.dry_cg_from_tail_m if cg_from_tail_m is None else cg_from_tail_m)
+        self._v = np.zeros(3)
+        self._w = np.zeros(3)
+
+    @classmethod
+    def from_config(cls, cfg: VehicleConfig, ascent: EngMotor, landing: EngMotor | None) -> AeroDrag:
+        """Aero drag of a vehicle file, ``h = 0`` at the liftoff centre of mass (:mod:`vtvl_sim.massprops`)."""
+        mp = massprops_params(
+            cfg.airframe, ascent, cfg.ascent_motor.aft_end_from_tail_m, landing, cfg.landing_motor.aft_end_from_tail_m
+        )
+        cg0 = float(mass_properties(0.0, 0.0, mp)[1])
+        return cls(cfg.airframe, cfg.atmosphere, altitude_offset_m=cg0, cg_from_tail_m=cg0)
+
+    def force_n(self, v_m_s: float, h_m: float) -> float:
+        """Vertical aerodynamic force, N (up positive), at vertical velocity ``v_m_s`` and height ``h_m``."""
+        return float(
+            _aero_vertical_force(
+                float(v_m_s),
+                self.base_altitude_m + float(h_m),
+                self.p0_pa,
+                self.t0_k,
+                self.cg_from_tail_m,
+                self.params,
+                self._v,
+                self._w,
+            )
+        )
+
+    def axial_coefficient(self, v_m_s: float, h_m: float) -> float:
+        """``|F| / (q A_ref)``: the drag coefficient seen by the 1-D model (C_A at 0 or 180 deg)."""
+        rho = isa(self.base_altitude_m + h_m, self.p0_pa, self.t0_k)[2]
+        return abs(self.force_n(v_m_s, h_m)) / (0.5 * rho * v_m_s * v_m_s * self.a_ref_m2)
+
+
+def _as_drag(drag, rho_kg_m3: float):
+    """None (vacuum), or an object with ``force_n(v, h)``; a float is a constant CdA (m^2)."""
+    if drag is None:
+        return None
+    if isinstance(drag, (int, float)):
+        return None if drag == 0.0 else QuadraticDrag(float(drag), rho_kg_m3)
+    return drag
+
+
+def _drag_acc(v: float, h: float, mass: float, drag) -> float:
+    return 0.0 if drag is None else drag.force_n(v, h) / mass
 
 
 @dataclass(frozen=True)
@@ -93,7 +223,7 @@ class AscentResult:
 def ascent(
     other_mass_kg: float,
     motor: EngMotor,
-    cd_area_m2: float = 0.0,
+    drag=None,
     rho_kg_m3: float = RHO0,
     g: float = G0,
 ) -> AscentResult:
@@ -105,13 +235,14 @@ def ascent(
         Everything except the burning motor (dry airframe + any unlit motor), kg.
     motor : EngMotor
         Ascent motor, ignites at t = 0.
-    cd_area_m2 : float
-        Drag coefficient times reference area for nose-first flight, m^2 (0: vacuum).
+    drag : None, float, QuadraticDrag or AeroDrag
+        Aerodynamic model (module docstring): None / 0 vacuum, a float is a nose-first CdA in m^2.
     rho_kg_m3 : float
-        Air density, kg/m^3.
+        Air density of a float ``drag``, kg/m^3.
     g : float
         Gravity, m/s^2.
     """
+    drag = _as_drag(drag, rho_kg_m3)
     m0 = other_mass_kg + motor.loaded_mass_kg
     tb = motor.burn_time_s
 
@@ -128,7 +259,7 @@ def ascent(
 
     def rhs(t, y):
         m = other_mass_kg + _motor_mass(motor, t)
-        a = thrust_at(t, motor.time_s, motor.thrust_n) / m - g + _drag_acc(y[1], m, cd_area_m2, rho_kg_m3)
+        a = thrust_at(t, motor.time_s, motor.thrust_n) / m - g + _drag_acc(y[1], y[0], m, drag)
         return [y[1], a]
 
     bps = [t for t in motor.time_s if t_lo < t < tb]
@@ -142,7 +273,7 @@ def ascent(
     m_bo = other_mass_kg + motor.casing_mass_kg
 
     def coast(t, y):
-        return [y[1], -g + _drag_acc(y[1], m_bo, cd_area_m2, rho_kg_m3)]
+        return [y[1], -g + _drag_acc(y[1], y[0], m_bo, drag)]
 
     def top(t, y):
         return y[1]
@@ -171,10 +302,11 @@ def landing_burn(
     other_mass_kg: float,
     motor: EngMotor,
     v0_m_s: float,
-    cd_area_m2: float = 0.0,
+    drag=None,
     rho_kg_m3: float = RHO0,
     k: float = 1.0,
     g: float = G0,
+    h0_m: float = 0.0,
 ) -> BurnResult:
     """Integrate a landing burn from ignition (motor time 0) to burnout.
 
@@ -186,15 +318,20 @@ def landing_burn(
         Landing motor.
     v0_m_s : float
         Vertical velocity at ignition (first thrust), m/s, up positive (a falling vehicle has v0 < 0).
-    cd_area_m2 : float
-        Drag coefficient times reference area for the tail-first descent, m^2.
+    drag : None, float, QuadraticDrag or AeroDrag
+        Aerodynamic model; a float is the tail-first CdA, m^2.
+    rho_kg_m3 : float
+        Air density of a float ``drag``, kg/m^3.
     k : float
         Fraction of thrust pointing up (cos of the thrust's tilt), 0 < k <= 1.
+    h0_m : float
+        Height above the pad at ignition, m (only a height-dependent ``drag`` uses it).
     """
+    drag = _as_drag(drag, rho_kg_m3)
 
     def rhs(t, y):
         m = other_mass_kg + _motor_mass(motor, t)
-        a = k * thrust_at(t, motor.time_s, motor.thrust_n) / m - g + _drag_acc(y[1], m, cd_area_m2, rho_kg_m3)
+        a = k * thrust_at(t, motor.time_s, motor.thrust_n) / m - g + _drag_acc(y[1], h0_m + y[0], m, drag)
         return [y[1], a]
 
     y = np.array([0.0, v0_m_s])
@@ -223,38 +360,39 @@ class LandingSolution:
 def landing_ignition(
     other_mass_kg: float,
     motor: EngMotor,
-    cd_area_m2: float = 0.0,
+    drag=None,
     rho_kg_m3: float = RHO0,
     k: float = 1.0,
     g: float = G0,
 ) -> LandingSolution:
     """Ignition height and speed for a burn of constant up-fraction ``k`` that ends at rest on the ground.
 
-    The burn is solved for the downward ignition speed that gives zero velocity at burnout; the height lost
-    during that burn is the ignition height. Parameters as :func:`landing_burn`.
+    In vacuum the ignition speed is the burn's Δv and the ignition height the height lost during the burn.
+    With drag the burn is integrated backward in time from rest on the ground at burnout to first thrust
+    (a unique trajectory, so no root search). Parameters as :func:`landing_burn`.
     """
+    drag = _as_drag(drag, rho_kg_m3)
     m0 = other_mass_kg + motor.loaded_mass_kg
     m1 = other_mass_kg + motor.casing_mass_kg
     c = motor.total_impulse_ns / motor.propellant_mass_kg
     dv = k * c * math.log(m0 / m1) - g * motor.burn_time_s
     if dv <= 0.0:
         raise ValueError(f"the landing burn cannot stop a fall: net delta-v {dv:.3g} m/s <= 0")
-    if cd_area_m2 == 0.0:
-        v0 = -dv
-    else:
+    if drag is None:
+        res = landing_burn(other_mass_kg, motor, -dv, None, rho_kg_m3, k, g)
+        return LandingSolution(-res.height_change_m, dv, dv)
 
-        def resid(v0: float) -> float:
-            return landing_burn(other_mass_kg, motor, v0, cd_area_m2, rho_kg_m3, k, g).final_velocity_m_s
+    def rhs(t, y):
+        m = other_mass_kg + _motor_mass(motor, t)
+        a = k * thrust_at(t, motor.time_s, motor.thrust_n) / m - g + _drag_acc(y[1], y[0], m, drag)
+        return [y[1], a]
 
-        # drag helps the burn (it also decelerates the fall), so the ignition speed exceeds dv
-        lo = -dv
-        while resid(lo) > 0.0:
-            lo *= 1.25
-            if lo < -20.0 * dv:
-                raise ValueError("no ignition speed ends at rest: drag dominates the burn")
-        v0 = brentq(resid, lo, -dv, xtol=1e-10)
-    res = landing_burn(other_mass_kg, motor, v0, cd_area_m2, rho_kg_m3, k, g)
-    return LandingSolution(-res.height_change_m, -v0, dv)
+    y = np.array([0.0, 0.0])
+    pts = list(motor.time_s)
+    for t_hi, t_lo in zip(pts[:0:-1], pts[-2::-1]):  # segment by segment, from burnout back to ignition
+        sol = solve_ivp(rhs, (t_hi, t_lo), y, method="DOP853", rtol=_RTOL, atol=_ATOL)
+        y = sol.y[:, -1]
+    return LandingSolution(float(y[0]), float(-y[1]), dv)
 
 
 def fall_height_for_speed(
@@ -284,6 +422,91 @@ def fall_to_height(
         return math.sqrt(2.0 * g * drop_m)
     vt2 = 2.0 * mass_kg * g / (rho_kg_m3 * cd_area_m2)
     return math.sqrt(vt2 * -math.expm1(-2.0 * g * drop_m / vt2))
+
+
+def _closed_form_cda(drag) -> tuple[float, float] | None:
+    """(CdA, rho) when the fall has a closed form (vacuum: CdA 0), else None."""
+    if drag is None:
+        return 0.0, RHO0
+    if isinstance(drag, QuadraticDrag):
+        return drag.cd_area_m2, drag.rho_kg_m3
+    return None
+
+
+def fall_speed_at(mass_kg: float, top_m: float, h_m: float, drag=None, rho_kg_m3: float = RHO0, g: float = G0) -> float:
+    """Downward speed (m/s) at height ``h_m`` of a body falling (tail-first) from rest at height ``top_m``.
+
+    Closed form (:func:`fall_to_height`) for vacuum and constant CdA; otherwise the energy equation
+    ``d(v^2/2)/d(drop) = g - F_aero(v, h) / m`` is integrated over the drop.
+    """
+    drag = _as_drag(drag, rho_kg_m3)
+    cf = _closed_form_cda(drag)
+    if cf is not None:
+        return fall_to_height(mass_kg, top_m - h_m, cf[0], cf[1], g)
+    if top_m <= h_m:
+        return 0.0
+
+    def rhs(s, y):
+        v = math.sqrt(2.0 * max(y[0], 0.0))
+        return [g - drag.force_n(-v, top_m - s) / mass_kg]
+
+    sol = solve_ivp(rhs, (0.0, top_m - h_m), [0.0], method="DOP853", rtol=_RTOL, atol=_ATOL)
+    return math.sqrt(2.0 * max(float(sol.y[0, -1]), 0.0))
+
+
+def fall_top_for_state(
+    mass_kg: float, h_m: float, speed_m_s: float, drag=None, rho_kg_m3: float = RHO0, g: float = G0
+) -> float:
+    """Height (m) of the rest point of a free fall that passes height ``h_m`` at downward ``speed_m_s``.
+
+    The inverse of :func:`fall_speed_at`: ``h_m + fall_height_for_speed`` in closed form, otherwise the
+    energy equation integrated upward from ``h_m`` until the speed vanishes; ``inf`` if the speed is not
+    below the terminal speed within 20 km.
+    """
+    drag = _as_drag(drag, rho_kg_m3)
+    cf = _closed_form_cda(drag)
+    if cf is not None:
+        return h_m + fall_height_for_speed(mass_kg, speed_m_s, cf[0], cf[1], g)
+
+    def rhs(h, y):
+        v = math.sqrt(2.0 * max(y[0], 0.0))
+        return [-(g - drag.force_n(-v, h) / mass_kg)]
+
+    def rest(h, y):
+        return y[0]
+
+    rest.terminal = True
+    rest.direction = -1
+    sol = solve_ivp(rhs, (h_m, h_m + 2.0e4), [0.5 * speed_m_s**2], method="DOP853", rtol=_RTOL, atol=_ATOL, events=rest)
+    return float(sol.t_events[0][0]) if sol.t_events[0].size else math.inf
+
+
+def _fall_command_state(
+    mass_kg: float, top_m: float, h_ign_m: float, delay_s: float, drag, g: float
+) -> tuple[float, float]:
+    """(height, downward speed) ``delay_s`` before a free fall from rest at ``top_m`` reaches ``h_ign_m``."""
+    cf = _closed_form_cda(drag)
+    if cf is not None:
+        t_fall = _fall_time(mass_kg, top_m - h_ign_m, cf[0], cf[1], g)
+        drop, v = _fall_state(mass_kg, max(t_fall - delay_s, 0.0), cf[0], cf[1], g)
+        return top_m - drop, v
+    if top_m <= h_ign_m:
+        return top_m, 0.0
+
+    def rhs(t, y):
+        return [y[1], -g + drag.force_n(y[1], y[0]) / mass_kg]
+
+    def reach(t, y):
+        return y[0] - h_ign_m
+
+    reach.terminal = True
+    reach.direction = -1
+    sol = solve_ivp(
+        rhs, (0.0, 1000.0), [top_m, 0.0], method="DOP853", rtol=_RTOL, atol=_ATOL, events=reach, dense_output=True
+    )
+    t_cmd = max(float(sol.t_events[0][0]) - delay_s, 0.0)
+    h, v = sol.sol(t_cmd)
+    return float(h), float(-v)
 
 
 @dataclass(frozen=True)
@@ -324,8 +547,8 @@ def feasibility(
     ascent_motor: EngMotor,
     landing_motor: EngMotor,
     ignition_delay_s: float = 0.0,
-    cd_area_up_m2: float = 0.0,
-    cd_area_down_m2: float = 0.0,
+    drag_up=None,
+    drag_down=None,
     rho_kg_m3: float = RHO0,
     g: float = G0,
 ) -> Feasibility:
@@ -341,18 +564,22 @@ def feasibility(
     ignition_delay_s : float
         Fire command to first thrust, s (``landing_motor.ignition_delay_s``); the command is given that long
         before the ignition state, on the free fall.
-    cd_area_up_m2, cd_area_down_m2 : float
-        CdA nose-first (ascent) and tail-first (descent), m^2; 0 for vacuum.
+    drag_up, drag_down : None, float, QuadraticDrag or AeroDrag
+        Aerodynamics of the ascent and of the descent (fall and landing burn). One :class:`AeroDrag` serves
+        both (it switches to the tail-first coefficient when ``v < 0``); floats are the nose-first and
+        tail-first CdA, m^2; None / 0 for vacuum.
+    rho_kg_m3 : float
+        Air density of float drags, kg/m^3.
     """
-    asc = ascent(dry_mass_kg + landing_motor.loaded_mass_kg, ascent_motor, cd_area_up_m2, rho_kg_m3, g)
+    up = _as_drag(drag_up, rho_kg_m3)
+    down = _as_drag(drag_down, rho_kg_m3)
+    asc = ascent(dry_mass_kg + landing_motor.loaded_mass_kg, ascent_motor, up, rho_kg_m3, g)
     other_land = dry_mass_kg + ascent_motor.casing_mass_kg
     m_fall = other_land + landing_motor.loaded_mass_kg
-    vert = landing_ignition(other_land, landing_motor, cd_area_down_m2, rho_kg_m3, 1.0, g)
+    vert = landing_ignition(other_land, landing_motor, down, rho_kg_m3, 1.0, g)
 
     def req_apogee(sol: LandingSolution) -> float:
-        return sol.ignition_height_m + fall_height_for_speed(
-            m_fall, sol.ignition_speed_m_s, cd_area_down_m2, rho_kg_m3, g
-        )
+        return fall_top_for_state(m_fall, sol.ignition_height_m, sol.ignition_speed_m_s, down, rho_kg_m3, g)
 
     h_req = req_apogee(vert)
     feasible = asc.apogee_m <= h_req
@@ -364,26 +591,21 @@ def feasibility(
 
         def resid(k: float) -> float:
             try:
-                return req_apogee(landing_ignition(other_land, landing_motor, cd_area_down_m2, rho_kg_m3, k, g)) - (
-                    asc.apogee_m
-                )
+                return req_apogee(landing_ignition(other_land, landing_motor, down, rho_kg_m3, k, g)) - asc.apogee_m
             except ValueError:
                 return -asc.apogee_m
 
         k = 1.0 if h_req == asc.apogee_m else brentq(resid, k_min * 1.000001, 1.0, xtol=1e-12)
-        sol = landing_ignition(other_land, landing_motor, cd_area_down_m2, rho_kg_m3, k, g)
+        sol = landing_ignition(other_land, landing_motor, down, rho_kg_m3, k, g)
         surplus = (1.0 - k) * ideal
     else:
         k = math.nan
         sol = vert
         # speed the vertical burn cannot cancel: fall speed at the vertical ignition height minus its speed
-        v_arr = fall_to_height(m_fall, asc.apogee_m - vert.ignition_height_m, cd_area_down_m2, rho_kg_m3, g)
+        v_arr = fall_speed_at(m_fall, asc.apogee_m, vert.ignition_height_m, down, rho_kg_m3, g)
         surplus = vert.ignition_speed_m_s - v_arr
     # fire command: ignition_delay_s earlier on the free fall from apogee
-    drop_ign = asc.apogee_m - sol.ignition_height_m
-    t_fall = _fall_time(m_fall, drop_ign, cd_area_down_m2, rho_kg_m3, g)
-    t_cmd = max(t_fall - ignition_delay_s, 0.0)
-    h_cmd, v_cmd = _fall_state(m_fall, t_cmd, cd_area_down_m2, rho_kg_m3, g)
+    h_cmd, v_cmd = _fall_command_state(m_fall, asc.apogee_m, sol.ignition_height_m, ignition_delay_s, down, g)
     return Feasibility(
         ascent=asc,
         vertical=vert,
@@ -395,7 +617,7 @@ def feasibility(
         delta_v_surplus_m_s=surplus,
         ignition_height_m=sol.ignition_height_m,
         ignition_speed_m_s=sol.ignition_speed_m_s,
-        command_height_m=asc.apogee_m - h_cmd,
+        command_height_m=h_cmd,
         command_speed_m_s=v_cmd,
         landing_mass_kg=m0,
         touchdown_mass_kg=m1,
@@ -528,35 +750,53 @@ def motor_part(name: str, motor: EngMotor, aft_end_from_tail_m: float, propellan
     return solid_cylinder(name, m, aft_end_from_tail_m, motor.length_m, 0.5 * motor.diameter_m)
 
 
-# Drag assumptions of the sizing (docs/vehicle.md): CdA = Cd * pi d^2 / 4 with d = body diameter.
-CD_ASCENT = 0.5
-"""Nose-first drag coefficient assumed for the sizing (finless, subsonic, skin friction + base + legs)."""
-CD_DESCENT = 0.9
-"""Tail-first drag coefficient assumed for the sizing (blunt base and legs leading)."""
+def scaled_motor(motor: EngMotor, factor: float) -> EngMotor:
+    """The motor with its whole thrust curve (and impulse) scaled by ``factor`` (impulse dispersion)."""
+    import dataclasses
+
+    from vtvl_sim.motor import cumulative_impulse
+
+    f = np.asarray(motor.thrust_n, dtype=float) * factor
+    return dataclasses.replace(motor, thrust_n=f, cum_impulse_ns=cumulative_impulse(motor.time_s, f))
+
+
+TRADE_DRY_MASSES_KG = (0.40, 0.45, 0.50, 0.55, 0.60, 0.65, 0.70, 0.80)
+"""Dry masses of the trade table of ``docs/vehicle.md``, kg."""
 
 
 def report(vehicle_yaml: str) -> str:
-    """Text report of the 1-D sizing of a vehicle file (``python -m vtvl_sim.sizing config/vehicle.yaml``)."""
+    """Text report of the 1-D sizing of a vehicle file (``python -m vtvl_sim.sizing config/vehicle.yaml``).
+
+    Vacuum and the plant's aerodynamics (:class:`AeroDrag`), the dry-mass trade and the motor-dispersion
+    table of ``docs/vehicle.md``.
+    """
     from pathlib import Path
 
     from vtvl_common.params import load_config
-    from vtvl_sim.config import VehicleConfig
     from vtvl_sim.motor import load_eng
 
     cfg = load_config(VehicleConfig, [vehicle_yaml], "vtvl_sim")
     base = Path(vehicle_yaml).parent
     asc_m = load_eng(base / cfg.ascent_motor.eng_file)
     lan_m = load_eng(base / cfg.landing_motor.eng_file)
-    area = math.pi * cfg.airframe.body_diameter_m**2 / 4
+    aero = AeroDrag.from_config(cfg, asc_m, lan_m)
     md = cfg.airframe.dry_mass_kg
-    lines = [f"dry mass {md:.3f} kg; ascent {asc_m.name}, landing {lan_m.name}; A_ref {area:.4e} m^2"]
-    for label, cu, cd in [("vacuum", 0.0, 0.0), (f"drag Cd {CD_ASCENT}/{CD_DESCENT}", CD_ASCENT, CD_DESCENT)]:
-        f = feasibility(md, asc_m, lan_m, cfg.landing_motor.ignition_delay_s, cu * area, cd * area)
+    delay = cfg.landing_motor.ignition_delay_s
+    lines = [
+        f"dry mass {md:.3f} kg; ascent {asc_m.name}, landing {lan_m.name}; A_ref {aero.a_ref_m2:.4e} m^2;"
+        f" aero h=0 at {aero.base_altitude_m:.3f} m altitude (liftoff CG)",
+        "aero C_A (vtvl_sim.aero, ISA): nose-first "
+        + ", ".join(f"{v:g} m/s {aero.axial_coefficient(v, 0.0):.4f}" for v in (5.0, 15.0, 30.0, 40.0))
+        + "; tail-first "
+        + ", ".join(f"{v:g} m/s {aero.axial_coefficient(-v, 0.0):.4f}" for v in (5.0, 15.0, 30.0, 40.0)),
+    ]
+    for label, drag in [("vacuum", None), ("aero", aero)]:
+        f = feasibility(md, asc_m, lan_m, delay, drag, drag)
         a = f.ascent
         lines += [
             f"[{label}] liftoff mass {a.liftoff_mass_kg:.3f} kg at t={a.liftoff_time_s:.3f} s; burnout"
-            f" h={a.burnout_height_m:.1f} m v={a.burnout_velocity_m_s:.1f} m/s; apogee {a.apogee_m:.1f} m"
-            f" at {a.apogee_time_s:.2f} s",
+            f" h={a.burnout_height_m:.1f} m v={a.burnout_velocity_m_s:.1f} m/s; apogee {a.apogee_m:.2f} m"
+            f" at {a.apogee_time_s:.3f} s",
             f"  vertical burn: ignition {f.vertical.ignition_height_m:.1f} m at {f.vertical.ignition_speed_m_s:.1f}"
             f" m/s, dv {f.vertical.delta_v_m_s:.2f} m/s; required apogee {f.required_apogee_m:.1f} m;"
             f" margin {f.apogee_margin_m:.1f} m; feasible {f.feasible}",
@@ -564,6 +804,27 @@ def report(vehicle_yaml: str) -> str:
             f" {f.delta_v_surplus_m_s:.2f} m/s; ignition {f.ignition_height_m:.1f} m at {f.ignition_speed_m_s:.1f}"
             f" m/s; fire command {f.command_height_m:.1f} m at {f.command_speed_m_s:.1f} m/s",
         ]
+    lines.append(
+        f"dry-mass trade (delay {delay:.2f} s): m_dry liftoff | vacuum: apogee h_req surplus tilt |"
+        " aero: apogee surplus tilt"
+    )
+    for m in TRADE_DRY_MASSES_KG:
+        v = feasibility(m, asc_m, lan_m, delay)
+        d = feasibility(m, asc_m, lan_m, delay, aero, aero)
+        lines.append(
+            f"  {m:.2f} {v.ascent.liftoff_time_s:.3f} | {v.ascent.apogee_m:.1f} {v.required_apogee_m:.1f}"
+            f" {v.delta_v_surplus_m_s:.2f} {math.degrees(v.tilt_rad):.1f} | {d.ascent.apogee_m:.1f}"
+            f" {d.delta_v_surplus_m_s:.2f} {math.degrees(d.tilt_rad):.1f}"
+        )
+    lines.append("motor dispersion (ascent hot, landing weak):")
+    for m, drag, label in [(md, None, "vacuum"), (md, aero, "aero"), (0.60, aero, "aero"), (0.65, aero, "aero")]:
+        cells = []
+        for s in (0.05, 0.10):
+            f = feasibility(m, scaled_motor(asc_m, 1 + s), scaled_motor(lan_m, 1 - s), delay, drag, drag)
+            tilt = f" tilt {math.degrees(f.tilt_rad):.0f} deg" if f.feasible else ""
+            word = "feasible, surplus" if f.feasible else "shortfall"
+            cells.append(f"+/-{100 * s:.0f} %: {word} {f.delta_v_surplus_m_s:.1f} m/s{tilt}")
+        lines.append(f"  {m:.2f} {label}: " + "; ".join(cells))
     return "\n".join(lines)
 
 
