@@ -3,20 +3,18 @@ that tick, from :class:`vtvl_bringup.open_loop.OpenLoopCommander`."""
 
 from __future__ import annotations
 
-import sys
 import time
 
-import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from vtvl_bringup.open_loop import OpenLoopCommander, OpenLoopConfig
-from vtvl_common.params import ConfigError
 from vtvl_common.ros import conversions as cv
 from vtvl_common.ros.params import declare_schema, read_schema
 from vtvl_common.ros.qos import LOCKSTEP_QOS
+from vtvl_common.ros.spin import spin_node
 
 
 class OpenLoopNode(Node):
@@ -50,19 +48,7 @@ class OpenLoopNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    rc = 0
-    try:
-        node = OpenLoopNode()
-        rclpy.spin(node)
-    except ConfigError as exc:
-        print(f"vtvl_open_loop: configuration error: {exc}", file=sys.stderr)
-        rc = 2
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        rclpy.try_shutdown()
-    sys.exit(rc)
+    spin_node(OpenLoopNode, "vtvl_open_loop", args)
 
 
 if __name__ == "__main__":

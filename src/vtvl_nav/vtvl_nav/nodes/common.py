@@ -9,11 +9,9 @@ element and never fires in a healthy run.
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistWithCovarianceStamped
 from rclpy.clock import Clock as RosClock
@@ -23,10 +21,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu, NavSatFix
 
 from vtvl_common.lockstep import ExactSync
-from vtvl_common.params import ConfigError
 from vtvl_common.ros import conversions as cv
 from vtvl_common.ros.params import declare_schema, read_schema
 from vtvl_common.ros.qos import LOCKSTEP_QOS
+from vtvl_common.ros.spin import spin_node
 from vtvl_nav.config import NavConfig
 from vtvl_nav.gnss import gnss_sample
 from vtvl_nav.interface import FilterCore
@@ -131,15 +129,4 @@ class NavNode(Node):
 
 def run(name: str, filter_name: str, make_core: Callable[[NavConfig], FilterCore], args=None) -> None:
     """Entry point body of a filter executable."""
-    rclpy.init(args=args)
-    rc = 0
-    try:
-        rclpy.spin(NavNode(name, filter_name, make_core))
-    except ConfigError as exc:
-        print(f"{name}: configuration error: {exc}", file=sys.stderr)
-        rc = 2
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        rclpy.try_shutdown()
-    sys.exit(rc)
+    spin_node(lambda: NavNode(name, filter_name, make_core), name, args)

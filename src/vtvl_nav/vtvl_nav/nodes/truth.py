@@ -4,13 +4,11 @@ that reads /truth/odom."""
 
 from __future__ import annotations
 
-import sys
-
-import rclpy
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
 from vtvl_common.ros.qos import LOCKSTEP_QOS
+from vtvl_common.ros.spin import spin_node
 
 
 class TruthNav(Node):
@@ -21,14 +19,7 @@ class TruthNav(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    try:
-        rclpy.spin(TruthNav())
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        rclpy.try_shutdown()
-    sys.exit(0)
+    spin_node(TruthNav, "vtvl_nav_truth", args)
 
 
 if __name__ == "__main__":
