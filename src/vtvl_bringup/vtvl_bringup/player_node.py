@@ -18,7 +18,6 @@ Exits when the bag is done, or on SIGINT/SIGTERM.
 
 from __future__ import annotations
 
-import signal
 import sys
 import time
 
@@ -27,11 +26,11 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
 from vtvl_bringup.bag import iter_raw, read_info
 from vtvl_bringup.playback import CLOCK_TOPIC, CLOCK_TYPE, PlaybackStats, run_playback
 from vtvl_bringup.rosmsg import msg_class
+from vtvl_common.ros.spin import init_with_stop_flag
 
 
 class PlayerNode(Node):
@@ -99,17 +98,10 @@ class PlayerNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    stop = []
-
-    def _on_signal(signum, _frame):
-        stop.append(signum)
-
-    rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, _on_signal)
-    signal.signal(signal.SIGTERM, _on_signal)
+    should_stop = init_with_stop_flag(args)
     node = PlayerNode()
     try:
-        stats = node.play(lambda: bool(stop))
+        stats = node.play(should_stop)
         total = sum(stats.published.values())
         node.get_logger().info(
             f"{'stopped' if stats.stopped else 'done'}: {total} messages {dict(sorted(stats.published.items()))}"

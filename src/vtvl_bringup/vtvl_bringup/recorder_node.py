@@ -19,7 +19,6 @@ metadata.yaml), log per-topic counts, exit 0. See docs/recording.md.
 
 from __future__ import annotations
 
-import signal
 import sys
 import time
 
@@ -29,11 +28,11 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
 from vtvl_bringup.bag import BagWriter, cdr_stamp_ns, counts_json, has_leading_stamp, make_qos, normalize_msgtype
 from vtvl_bringup.rosmsg import msg_class
 from vtvl_common.ros.qos import LOCKSTEP_QOS
+from vtvl_common.ros.spin import init_with_stop_flag
 
 CLOCK_TOPIC = "/clock"
 _IGNORED_IN_ALL_MODE = {"/rosout", "/parameter_events"}
@@ -168,19 +167,12 @@ class RecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    stop = []
-
-    def _on_signal(signum, _frame):
-        stop.append(signum)
-
-    rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, _on_signal)
-    signal.signal(signal.SIGTERM, _on_signal)
+    should_stop = init_with_stop_flag(args)
     node = RecorderNode()
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        while not stop and rclpy.ok():
+        while not should_stop() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
         if rclpy.ok():
             node.drain(executor)

@@ -28,3 +28,17 @@ def spin_node(make_node: Callable[[], Node], name: str, args: list[str] | None =
     finally:
         rclpy.try_shutdown()
     sys.exit(rc)
+
+
+def init_with_stop_flag(args: list[str] | None = None) -> Callable[[], bool]:
+    """``rclpy.init`` without rclpy's own signal handlers; SIGINT/SIGTERM only raise a flag, so a node that
+    must finish its work (close a bag, drain) can stop cleanly. Returns ``should_stop()``."""
+    import signal
+
+    from rclpy.signals import SignalHandlerOptions
+
+    stop: list[int] = []
+    rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, _frame: stop.append(signum))
+    return lambda: bool(stop)
