@@ -24,10 +24,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from vtvl_common.atmosphere import isa  # noqa: E402
-from vtvl_sim import aero  # noqa: E402
-from vtvl_sim.config import VehicleConfig  # noqa: E402
-from vtvl_sim.massprops import mass_properties, massprops_params  # noqa: E402
-from vtvl_sim.motor import load_eng  # noqa: E402
+from vtvl_common.vehicle import aero  # noqa: E402
+from vtvl_common.vehicle.config import VehicleConfig  # noqa: E402
+from vtvl_common.vehicle.massprops import mass_properties, massprops_params  # noqa: E402
+from vtvl_common.vehicle.motor import load_eng  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG_DIR = ROOT / "src" / "vtvl_bringup" / "config"
@@ -133,7 +133,7 @@ def main() -> None:
     axs[2].legend(fontsize=8)
     for ax in axs:
         ax.grid(True, alpha=0.3)
-    axs[0].set_title("Finless VTVL airframe: aerodynamic coefficients (vtvl_sim.aero)")
+    axs[0].set_title("Finless VTVL airframe: aerodynamic coefficients (vtvl_common.vehicle.aero)")
     fig.tight_layout()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -112,7 +112,7 @@ def test_describe_lists_every_leaf_with_unit():
 
 
 def test_cross_field_validation_is_a_config_error():
-    from vtvl_sim.config import VehicleConfig
+    from vtvl_common.vehicle.config import VehicleConfig
 
     with pytest.raises(ConfigError, match="whole multiple"):
         from_flat(VehicleConfig, {"integration.physics_dt_s": 0.0015}, source="x.yaml")

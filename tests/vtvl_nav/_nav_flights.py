@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from vtvl_bringup.nav_tuning import nav_config
+from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_nav.config import NavConfig
 from vtvl_nav.interface import BaroSample, GnssSample, ImuSample, Tick
-from vtvl_sim.config import VehicleConfig
 from vtvl_sim.plant import Plant
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "src" / "vtvl_bringup" / "config"
@@ -103,7 +103,7 @@ def synthetic_pad(
     """
     from vtvl_common.quaternion import mul, to_rotmat
     from vtvl_common.timing import sample_times
-    from vtvl_sim.config import AtmosphereConfig, BaroConfig, ImuConfig
+    from vtvl_common.vehicle.config import AtmosphereConfig, BaroConfig, ImuConfig
     from vtvl_sim.plant import G0
     from vtvl_sim.sensors import BaroModel, ImuModel
 

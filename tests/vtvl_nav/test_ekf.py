@@ -267,7 +267,7 @@ def test_quaternion_stays_unit_and_P_pd():
 def _imu(seed, **over):
     from dataclasses import replace
 
-    from vtvl_sim.config import ImuConfig
+    from vtvl_common.vehicle.config import ImuConfig
     from vtvl_sim.sensors import ImuModel
 
     cfg = replace(ImuConfig(), **over)
@@ -359,7 +359,7 @@ def test_constant_rate_rotation_is_tracked():
 
 @pytest.fixture(scope="module")
 def default_flight():
-    from vtvl_sim.config import VehicleConfig
+    from vtvl_common.vehicle.config import VehicleConfig
     from vtvl_sim.plant import Plant
 
     plant = Plant.from_config(VehicleConfig(), CONFIG_DIR, 3)

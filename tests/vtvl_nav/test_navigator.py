@@ -15,11 +15,11 @@ from scipy.stats import chi2
 
 from vtvl_common.earth import G0_M_S2
 from vtvl_common.quaternion import conj, exp_rotvec, log_rotvec, mul, to_rotmat
+from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_nav.config import NavConfig
 from vtvl_nav.interface import BaroSample, ImuSample, Tick
 from vtvl_nav.navigator import Navigator, align_stationary
 from vtvl_nav.riekf import RIEKF
-from vtvl_sim.config import VehicleConfig
 
 DEG = 180.0 / math.pi
 CFG = nav_config_for(VehicleConfig())

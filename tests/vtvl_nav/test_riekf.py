@@ -242,7 +242,7 @@ def test_predict_keeps_covariance_symmetric_and_grows_it_by_the_process_noise():
 def test_static_vehicle_gyro_bias_and_attitude_consistent_with_covariance():
     """A core at rest with a noisy IMU (vtvl_sim's model) and zero-velocity updates keeps its attitude and its
     errors inside the covariance (4 sigma per axis)."""
-    from vtvl_sim.config import ImuConfig
+    from vtvl_common.vehicle.config import ImuConfig
     from vtvl_sim.sensors import ImuModel
 
     cfg = NavConfig()

@@ -9,9 +9,9 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
+from vtvl_common.vehicle.config import IntegrationConfig, VehicleConfig
 from vtvl_sim import dynamics as dyn
 from vtvl_sim.actuators import ActuatorTiming, gimbal_force, wheel_torque
-from vtvl_sim.config import IntegrationConfig, VehicleConfig
 from vtvl_sim.plant import Plant
 
 #: these checks start the motor at t = 0 (no pad hold), as their references do
@@ -100,7 +100,7 @@ def test_gimbal_moment_uses_the_signed_lever_arm(lever):
 
 
 def test_plant_rejects_gimbal_pivot_at_or_above_the_cg():
-    from vtvl_sim.massprops import mass_properties
+    from vtvl_common.vehicle.massprops import mass_properties
 
     cfg = VehicleConfig()
     plant = Plant.from_config(cfg, _config_dir(), seed=0)  # the default pivot is fine

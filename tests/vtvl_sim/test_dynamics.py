@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from vtvl_common.quaternion import from_axis_angle, to_rotmat
+from vtvl_common.vehicle.config import IntegrationConfig, VehicleConfig
+from vtvl_common.vehicle.massprops import mass_properties, massprops_params
 from vtvl_sim import dynamics as dyn
-from vtvl_sim.config import IntegrationConfig, VehicleConfig
-from vtvl_sim.massprops import mass_properties, massprops_params
 from vtvl_sim.plant import G0, Plant
 
 #: these checks start the motor at t = 0 (no pad hold), as their references do

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from vtvl_sim.config import GnssConfig, VehicleConfig
+from vtvl_common.vehicle.config import GnssConfig, VehicleConfig
 from vtvl_sim.plant import G0, Plant
 from vtvl_sim.sensors import GnssModel
 

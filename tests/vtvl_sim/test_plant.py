@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from vtvl_sim.config import IntegrationConfig, VehicleConfig
+from vtvl_common.vehicle.config import IntegrationConfig, VehicleConfig
 from vtvl_sim.plant import G0, Plant
 
 #: these checks start the motor at t = 0 (no pad hold), as their references do

@@ -15,7 +15,7 @@ from scipy import stats
 
 from vtvl_common.earth import EARTH_RATE_RAD_S, earth_rate_n
 from vtvl_common.timing import sample_times
-from vtvl_sim.config import AtmosphereConfig, BaroConfig, ImuConfig
+from vtvl_common.vehicle.config import AtmosphereConfig, BaroConfig, ImuConfig
 from vtvl_sim.sensors import BaroModel, ImuModel
 
 G = 9.80665

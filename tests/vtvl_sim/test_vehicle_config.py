@@ -13,9 +13,9 @@ import yaml
 from scipy.integrate import quad, solve_ivp
 
 from vtvl_common.params import ConfigError, describe, flatten, load_config
+from vtvl_common.vehicle.config import VehicleConfig
+from vtvl_common.vehicle.motor import cumulative_impulse, load_eng
 from vtvl_sim import sizing
-from vtvl_sim.config import VehicleConfig
-from vtvl_sim.motor import cumulative_impulse, load_eng
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "src" / "vtvl_bringup" / "config"
@@ -354,7 +354,7 @@ def test_heavier_vehicle_has_less_surplus(f15):
 
 def test_aero_drag_is_the_plants_axial_force(cfg, aero):
     from vtvl_common.atmosphere import isa
-    from vtvl_sim.aero import AP_L_TOTAL, aero_forces_moments, axial_force_coefficient
+    from vtvl_common.vehicle.aero import AP_L_TOTAL, aero_forces_moments, axial_force_coefficient
 
     atm = cfg.atmosphere
     assert aero.base_altitude_m == pytest.approx(atm.pad_altitude_m + 0.2028, abs=1e-4)  # CG on the pad
@@ -450,7 +450,7 @@ def test_sizing_matches_6dof_plant_in_vertical_flight(cfg, f15, aero, aero_on):
     vanishes (< 1e-8 m) at a 1 ms step. The tolerances (1 mm, 0.1 ms, 1e-5 on the fall speed) are well
     above that and far below what a model difference would give: 1 % on C_A moves the apogee by ~0.12 m.
     """
-    from vtvl_sim.massprops import mass_properties, massprops_params
+    from vtvl_common.vehicle.massprops import mass_properties, massprops_params
 
     c = dataclasses.replace(cfg, aero_enabled=aero_on)
     assert c.wind.speed_m_s == 0.0

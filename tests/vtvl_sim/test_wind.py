@@ -15,7 +15,7 @@ import pytest
 import scipy.linalg
 from scipy import stats
 
-from vtvl_sim.config import WindConfig
+from vtvl_common.vehicle.config import WindConfig
 from vtvl_sim.wind import WindModel, _second_order_step, dryden_scales, steady_wind_n
 
 ALPHA = 1e-9

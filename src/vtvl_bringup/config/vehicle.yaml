@@ -1,4 +1,4 @@
-# Reference vehicle of the VTVL SIL: ROS 2 parameters of node vtvl_sim (schema: vtvl_sim/config.py).
+# Reference vehicle of the VTVL SIL: ROS 2 parameters of node vtvl_sim (schema: vtvl_common/vehicle/config.py).
 # Every key is listed; each comment gives [unit] valid range: meaning. docs/vehicle.md explains the numbers
 # (1-D sizing: dry mass 0.55 kg, two Estes F15, apogee ~111 m with drag, landing-burn dv surplus ~13 m/s).
 # Geometry positions are metres from the tail (aft end of the body tube, where the legs touch), toward the nose.

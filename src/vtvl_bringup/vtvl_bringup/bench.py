@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from vtvl_bringup import paths, sil
-from vtvl_sim.config import VehicleConfig
+from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_sim.plant import Plant
 
 

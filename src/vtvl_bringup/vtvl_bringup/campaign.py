@@ -50,12 +50,12 @@ from vtvl_bringup.open_loop import OpenLoopCommander, OpenLoopConfig
 from vtvl_bringup.runner import iter_outputs
 from vtvl_common.geodesy import enu_to_geodetic
 from vtvl_common.params import from_flat, load_params_file
+from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_nav.config import NavConfig
 from vtvl_nav.evaluation import N_NAV, anees, chi2_bounds, compute_errors, flight_window, phase_masks, run_metrics
 from vtvl_nav.gnss import gnss_sample
 from vtvl_nav.interface import Tick
 from vtvl_nav.ticks import TickAssembler
-from vtvl_sim.config import VehicleConfig
 
 __all__ = [
     "SCENARIOS",

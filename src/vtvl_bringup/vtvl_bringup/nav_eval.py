@@ -116,7 +116,7 @@ def bag_nav_config(bag: str | os.PathLike, gnss: bool | None = None) -> tuple[Na
         cfg = None
     if cfg is None:
         from vtvl_bringup.nav_tuning import nav_config
-        from vtvl_sim.config import VehicleConfig
+        from vtvl_common.vehicle.config import VehicleConfig
 
         cfg, source = nav_config(VehicleConfig()), "default vehicle (nav_tuning.nav_config)"
     else:

@@ -8,8 +8,8 @@ import math
 from typing import Any
 
 from vtvl_common.params import from_flat
+from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_nav.config import NavConfig
-from vtvl_sim.config import VehicleConfig
 
 PAD_RIGID_STD_M_S = 1e-4
 """Pad zero-velocity pseudo-measurement std for the plant's rigid pad, m/s (exact constraint; a floor well

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from vtvl_sim.config import VehicleConfig
+from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_sim.plant import Plant
 from vtvl_sim.summary import FlightSummary
 

@@ -20,8 +20,9 @@ from vtvl_bringup.launcher import DomainLease, Graph, executable
 from vtvl_bringup.nav_tuning import nav_config
 from vtvl_bringup.open_loop import OpenLoopConfig
 from vtvl_common.params import ConfigError, flatten, from_flat, load_params_file, params_yaml
-from vtvl_sim.config import SimRunConfig, VehicleConfig
-from vtvl_sim.motor import EngError, load_eng
+from vtvl_common.vehicle.config import VehicleConfig
+from vtvl_common.vehicle.motor import EngError, load_eng
+from vtvl_sim.config import SimRunConfig
 from vtvl_sim.plant import Plant
 
 EXIT_OK, EXIT_FAIL, EXIT_CONFIG, EXIT_GRAPH, EXIT_ABORT = 0, 1, 2, 3, 4

@@ -15,11 +15,11 @@ import numpy as np
 def main() -> None:
     t0 = time.monotonic()
     from vtvl_bringup import paths
+    from vtvl_common.vehicle.config import VehicleConfig
     from vtvl_nav.config import NavConfig
     from vtvl_nav.ekf import QuaternionEKF
     from vtvl_nav.riekf import RIEKF
     from vtvl_nav.warmup import warm_up
-    from vtvl_sim.config import VehicleConfig
     from vtvl_sim.plant import Plant
 
     for cfg in (VehicleConfig(), VehicleConfig(aero_enabled=False)):

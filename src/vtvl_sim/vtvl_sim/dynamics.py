@@ -38,11 +38,11 @@ from numba import njit
 
 from vtvl_common.atmosphere import isa
 from vtvl_common.quaternion import rotmat_elements
+from vtvl_common.vehicle.aero import aero_forces_moments
+from vtvl_common.vehicle.massprops import mass_properties
+from vtvl_common.vehicle.motor import impulse_at, thrust_at
 
 from .actuators import gimbal_angles, gimbal_force, wheel_torque
-from .aero import aero_forces_moments
-from .massprops import mass_properties
-from .motor import impulse_at, thrust_at
 
 # --- state layout ---------------------------------------------------------------------------------------
 IX_P = 0
@@ -138,7 +138,7 @@ def set_contact_geometry(P: np.ndarray, airframe) -> None:
     airframe : AirframeConfig
         ``body_diameter_m``, ``body_length_m``, ``nose_length_m``, ``nose_shape``.
     """
-    from .aero import nose_profile
+    from vtvl_common.vehicle.aero import nose_profile
 
     r = 0.5 * airframe.body_diameter_m
     lb = airframe.body_length_m

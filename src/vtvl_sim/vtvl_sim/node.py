@@ -28,7 +28,8 @@ from vtvl_common.ros import conversions as cv
 from vtvl_common.ros.graph import parse_counts, wait_connected
 from vtvl_common.ros.params import declare_schema, read_schema
 from vtvl_common.ros.qos import LOCKSTEP_QOS
-from vtvl_sim.config import SimRunConfig, VehicleConfig
+from vtvl_common.vehicle.config import VehicleConfig
+from vtvl_sim.config import SimRunConfig
 from vtvl_sim.plant import Plant
 from vtvl_sim.summary import FlightSummary
 from vtvl_sim.tick_inputs import CMD, MOTOR, NAV, resolve_inputs

@@ -29,13 +29,13 @@ import numpy as np
 from vtvl_common.quaternion import tilt_angle
 from vtvl_common.samples import BaroSample, ImuSample
 from vtvl_common.timing import sample_times
+from vtvl_common.vehicle.aero import aero_params
+from vtvl_common.vehicle.config import VehicleConfig
+from vtvl_common.vehicle.massprops import mass_properties, massprops_params
+from vtvl_common.vehicle.motor import EngMotor, load_eng
 
 from . import dynamics as dyn
 from .actuators import ActuatorTiming
-from .aero import aero_params
-from .config import VehicleConfig
-from .massprops import mass_properties, massprops_params
-from .motor import EngMotor, load_eng
 from .sensors import BaroModel, GnssModel, ImuModel
 from .wind import WindModel
 

@@ -22,7 +22,7 @@ from vtvl_common.atmosphere import isa_pressure
 from vtvl_common.earth import earth_rate_n
 from vtvl_common.quaternion import rotmat_elements
 from vtvl_common.timing import sample_times
-from vtvl_sim.config import AtmosphereConfig, BaroConfig, GnssConfig, ImuConfig
+from vtvl_common.vehicle.config import AtmosphereConfig, BaroConfig, GnssConfig, ImuConfig
 
 __all__ = ["ImuModel", "BaroModel", "GnssModel"]
 

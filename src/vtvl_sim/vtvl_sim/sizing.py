@@ -9,11 +9,11 @@ Vertical model (paper eq. 49 with an optional drag term)::
 
 ``h`` is height above the pad (m), ``v`` vertical velocity (m/s, up positive), ``F`` the motor thrust
 (linear interpolation of the ``.eng`` curve), ``m`` the vehicle mass with the motor's propellant burning in
-proportion to delivered impulse (as :mod:`vtvl_sim.massprops`), and ``k = cos(tilt)`` the fraction of thrust
+proportion to delivered impulse (as :mod:`vtvl_common.vehicle.massprops`), and ``k = cos(tilt)`` the fraction of thrust
 that points up (1: vertical). ``F_aero`` is the vertical aerodynamic force (up positive), one of:
 
 * ``None`` / ``0.0``: vacuum;
-* :class:`AeroDrag`: the plant's own aerodynamics, :func:`vtvl_sim.aero.aero_forces_moments` called with a
+* :class:`AeroDrag`: the plant's own aerodynamics, :func:`vtvl_common.vehicle.aero.aero_forces_moments` called with a
   purely axial airspeed ``(0, 0, v)`` (the vehicle stays nose-up: ``alpha = 0`` going up, ``alpha = 180 deg``
   tail-first coming down) and the ISA state (:func:`vtvl_common.atmosphere.isa`) at the current altitude,
   so ``C_A`` follows the Reynolds and Mach numbers exactly as in the 6-DOF plant. This is what the sizing
@@ -41,10 +41,10 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from vtvl_common.atmosphere import isa
-from vtvl_sim.aero import aero_forces_moments, aero_params
-from vtvl_sim.config import AirframeConfig, AtmosphereConfig, VehicleConfig
-from vtvl_sim.massprops import mass_properties, massprops_params
-from vtvl_sim.motor import EngMotor, impulse_at, thrust_at
+from vtvl_common.vehicle.aero import aero_forces_moments, aero_params
+from vtvl_common.vehicle.config import AirframeConfig, AtmosphereConfig, VehicleConfig
+from vtvl_common.vehicle.massprops import mass_properties, massprops_params
+from vtvl_common.vehicle.motor import EngMotor, impulse_at, thrust_at
 
 __all__ = [
     "G0",
@@ -123,9 +123,9 @@ def _aero_vertical_force(v_m_s, altitude_m, p0_pa, t0_k, cg_from_tail_m, params,
 
 
 class AeroDrag:
-    """Vertical aerodynamic force of the plant's aero model (:mod:`vtvl_sim.aero`) on a nose-up vehicle.
+    """Vertical aerodynamic force of the plant's aero model (:mod:`vtvl_common.vehicle.aero`) on a nose-up vehicle.
 
-    ``force_n(v, h)`` is the body-z force of :func:`vtvl_sim.aero.aero_forces_moments` for the airspeed
+    ``force_n(v, h)`` is the body-z force of :func:`vtvl_common.vehicle.aero.aero_forces_moments` for the airspeed
     ``v_air_b = (0, 0, v)`` (no wind, no rotation; nose up, so body z is vertical): ``alpha = 0`` for
     ``v > 0`` (nose-first ascent) and ``alpha = 180 deg`` for ``v < 0`` (tail-first descent), with the ISA
     density, speed of sound and viscosity at ``pad_altitude_m + altitude_offset_m + h``. With a purely axial
@@ -135,7 +135,7 @@ class AeroDrag:
     Parameters
     ----------
     airframe : AirframeConfig
-        Geometry and roughness (:func:`vtvl_sim.aero.aero_params`).
+        Geometry and roughness (:func:`vtvl_common.vehicle.aero.aero_params`).
     atmosphere : AtmosphereConfig
         Pad altitude and ISA sea-level state.
     altitude_offset_m : float
@@ -164,7 +164,8 @@ class AeroDrag:
 
     @classmethod
     def from_config(cls, cfg: VehicleConfig, ascent: EngMotor, landing: EngMotor | None) -> AeroDrag:
-        """Aero drag of a vehicle file, ``h = 0`` at the liftoff centre of mass (:mod:`vtvl_sim.massprops`)."""
+        """Aero drag of a vehicle file, ``h = 0`` at the liftoff centre of mass
+        (:mod:`vtvl_common.vehicle.massprops`)."""
         mp = massprops_params(
             cfg.airframe, ascent, cfg.ascent_motor.aft_end_from_tail_m, landing, cfg.landing_motor.aft_end_from_tail_m
         )
@@ -754,7 +755,7 @@ def scaled_motor(motor: EngMotor, factor: float) -> EngMotor:
     """The motor with its whole thrust curve (and impulse) scaled by ``factor`` (impulse dispersion)."""
     import dataclasses
 
-    from vtvl_sim.motor import cumulative_impulse
+    from vtvl_common.vehicle.motor import cumulative_impulse
 
     f = np.asarray(motor.thrust_n, dtype=float) * factor
     return dataclasses.replace(motor, thrust_n=f, cum_impulse_ns=cumulative_impulse(motor.time_s, f))
@@ -773,7 +774,7 @@ def report(vehicle_yaml: str) -> str:
     from pathlib import Path
 
     from vtvl_common.params import load_config
-    from vtvl_sim.motor import load_eng
+    from vtvl_common.vehicle.motor import load_eng
 
     cfg = load_config(VehicleConfig, [vehicle_yaml], "vtvl_sim")
     base = Path(vehicle_yaml).parent
@@ -785,7 +786,7 @@ def report(vehicle_yaml: str) -> str:
     lines = [
         f"dry mass {md:.3f} kg; ascent {asc_m.name}, landing {lan_m.name}; A_ref {aero.a_ref_m2:.4e} m^2;"
         f" aero h=0 at {aero.base_altitude_m:.3f} m altitude (liftoff CG)",
-        "aero C_A (vtvl_sim.aero, ISA): nose-first "
+        "aero C_A (vtvl_common.vehicle.aero, ISA): nose-first "
         + ", ".join(f"{v:g} m/s {aero.axial_coefficient(v, 0.0):.4f}" for v in (5.0, 15.0, 30.0, 40.0))
         + "; tail-first "
         + ", ".join(f"{v:g} m/s {aero.axial_coefficient(-v, 0.0):.4f}" for v in (5.0, 15.0, 30.0, 40.0)),

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from vtvl_common.quaternion import tilt_angle
-from vtvl_sim.config import VehicleConfig
+from vtvl_common.vehicle.config import VehicleConfig
 
 __all__ = ["FlightSummary"]
 

@@ -37,7 +37,7 @@ import math
 import numpy as np
 from numba import njit
 
-from vtvl_sim.config import WindConfig
+from vtvl_common.vehicle.config import WindConfig
 
 __all__ = [
     "FT_M",

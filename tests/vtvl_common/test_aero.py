@@ -1,4 +1,4 @@
-"""Aerodynamics of the finless body tube + nose cone (vtvl_sim.aero), docs/aero.md.
+"""Aerodynamics of the finless body tube + nose cone (vtvl_common.vehicle.aero), docs/aero.md.
 
 References are independent of the implementation: nose geometry by scipy quadrature of closed-form
 profiles, Barrowman's analytic slopes and CP positions, the OpenRocket body-damping integral, symmetry
@@ -16,10 +16,10 @@ import pytest
 from scipy.integrate import quad
 
 from vtvl_common.atmosphere import isa
-from vtvl_sim import aero
-from vtvl_sim.aero import aero_forces_moments, aero_params
-from vtvl_sim.config import VehicleConfig
-from vtvl_sim.motor import load_eng
+from vtvl_common.vehicle import aero
+from vtvl_common.vehicle.aero import aero_forces_moments, aero_params
+from vtvl_common.vehicle.config import VehicleConfig
+from vtvl_common.vehicle.motor import load_eng
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "src" / "vtvl_bringup" / "config"
 RHO, A_SOUND, MU = isa(0.0, 101325.0, 288.15)[2:]

@@ -1,4 +1,4 @@
-"""Tests of the RASP .eng loader and the thrust / impulse / propellant model (vtvl_sim.motor)."""
+"""Tests of the RASP .eng loader and the thrust / impulse / propellant model (vtvl_common.vehicle.motor)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from vtvl_sim.motor import EngError, impulse_at, load_eng, thrust_at
+from vtvl_common.vehicle.motor import EngError, impulse_at, load_eng, thrust_at
 
 ROOT = Path(__file__).resolve().parents[2]
 F15 = ROOT / "src" / "vtvl_bringup" / "config" / "motors" / "Estes_F15.eng"
