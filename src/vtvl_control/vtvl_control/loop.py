@@ -1,0 +1,191 @@
+"""The control loop: what every control law needs around it (ROS-free).
+
+``ControlLoop(cfg, design, law).step(nav, setpoint) -> Command`` once per lockstep tick, by the node and by
+the in-process runner alike. Per tick:
+
+* **the vehicle now** — a :class:`~vtvl_control.design.DesignPoint` from the known motor curves (ascent
+  ignition at the vehicle's ``integration.pad_hold_s``; landing ignition from the setpoint, which guidance
+  fills), the estimated axial airspeed (the nav's velocity along the body axis: there is no air data, so
+  the design point assumes still air) and height;
+* **checks** — a non-finite or non-unit estimate gives the safe command (zero) and status
+  ``nav_invalid``; a missing or malformed setpoint is replaced by the default (upright, zero rates,
+  zero velocity) with status ``no_setpoint`` / ``bad_setpoint``; a law that raises, returns a non-finite
+  command or (``loop.realtime`` only) misses its deadline is replaced for that tick by the fallback law
+  (a discrete LQR; status ``fallback``, counted);
+* **cascade** — a ``velocity`` or ``acceleration`` setpoint is turned into an attitude setpoint
+  (PI on the horizontal velocity → horizontal acceleration → thrust direction, tilt limited) for the
+  attitude laws; the velocity laws (Second Model) take the velocity setpoint themselves;
+* **limits** — before ignition and whenever the gimbal has no authority (coast, the landing motor's
+  ignition delay) ``u_x = u_y = 0`` and the law's integrators are held; ``|(u_x, u_y)|`` is limited to the
+  authority ``T sin(limit) l`` keeping its direction (as the plant does, eq. 22); ``|u_z|`` to the wheel's
+  torque limit, and torque that would speed the wheel up beyond ``loop.wheel_guard_fraction`` of its
+  speed limit is cut (momentum protection, from the encoder);
+* the law is told the command actually sent (:meth:`ControlLaw.applied`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter
+
+import numpy as np
+
+from vtvl_common.quaternion import rotate_inv
+
+from .config import LoopConfig
+from .design import VehicleDesign
+from .interface import Command, Context, ControlLaw, NavInput, Setpoint
+
+__all__ = ["ControlLoop", "cascade_attitude", "DEFAULT_SETPOINT"]
+
+DEFAULT_SETPOINT = Setpoint()
+
+_G = 9.80665
+
+
+def cascade_attitude(a_xy: np.ndarray, max_tilt_rad: float) -> np.ndarray:
+    """The attitude whose thrust axis gives the horizontal acceleration ``a_xy`` (m/s², n) against gravity,
+    tilt limited: the shortest rotation from +z to ``(a_x, a_y, g)``, no roll (q_nd, scalar first)."""
+    d = np.array([a_xy[0], a_xy[1], _G])
+    d /= np.linalg.norm(d)
+    tilt = math.acos(max(-1.0, min(1.0, d[2])))
+    axis = np.cross([0.0, 0.0, 1.0], d)
+    s = np.linalg.norm(axis)
+    if s < 1e-12:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    tilt = min(tilt, max_tilt_rad)
+    axis /= s
+    return np.array([math.cos(tilt / 2), *(math.sin(tilt / 2) * axis)])
+
+
+class ControlLoop:
+    """Wraps a :class:`ControlLaw` (see the module docstring).
+
+    Parameters
+    ----------
+    cfg : LoopConfig
+    design : VehicleDesign
+    law : ControlLaw
+    fallback : ControlLaw or None
+        Used for a tick when ``law`` fails (None: the safe zero command).
+    """
+
+    def __init__(self, cfg: LoopConfig, design: VehicleDesign, law: ControlLaw, fallback: ControlLaw | None = None):
+        self.cfg = cfg
+        self.design = design
+        self.law = law
+        self.fallback = fallback
+        v = design.vehicle
+        self.t_ign_ascent = float(v.integration.pad_hold_s)
+        self.tick_s = float(v.integration.tick_s)
+        self.wheel_max_torque = float(v.wheel.max_torque_nm)
+        self.wheel_max_speed = float(v.wheel.max_speed_rad_s)
+        self.takes_velocity = bool(getattr(getattr(law, "variant", None), "velocity", False))
+        self.counters: Counter[str] = Counter()
+        self.compute_s: list[float] = []
+        self._v_int = np.zeros(2)
+        self._was_powered = False
+
+    def context(self, nav: NavInput, sp: Setpoint) -> Context:
+        """The vehicle at this tick (see the module docstring)."""
+        t = nav.t_s
+        t_a = t - self.t_ign_ascent
+        t_l = -1.0 if sp.landing_ignition_s is None else t - sp.landing_ignition_s
+        # the thrust acting over the coming tick: sample it mid-tick (a burnout inside the tick counts)
+        v_b = rotate_inv(np.asarray(nav.q_nb, dtype=float), np.asarray(nav.v_n, dtype=float))
+        dp = self.design.point(
+            t_a + 0.5 * self.tick_s,
+            t_l + 0.5 * self.tick_s if t_l >= 0 else None,
+            airspeed_m_s=float(v_b[2]),
+            altitude_m=float(nav.p_n[2]),
+            wheel_speed_rad_s=float(nav.wheel_speed_rad_s),
+        )
+        return Context(t, dp, dp.authority_nm > 1e-9, t_a, t_l, self.tick_s)
+
+    def _attitude_setpoint(self, nav: NavInput, sp: Setpoint, powered: bool) -> Setpoint:
+        if sp.mode == "attitude" or self.takes_velocity:
+            return sp
+        c = self.cfg
+        if sp.mode == "velocity":
+            err = np.asarray(sp.v_n[:2], dtype=float) - np.asarray(nav.v_n[:2], dtype=float)
+            if powered:
+                self._v_int += err * self.tick_s
+            a = c.velocity_gain_1_s * err + c.velocity_integral_1_s2 * self._v_int + np.asarray(sp.a_n[:2])
+        else:
+            a = np.asarray(sp.a_n[:2], dtype=float)
+        return Setpoint(
+            "attitude", cascade_attitude(a, c.max_tilt_cmd_rad), sp.omega_d, sp.v_n, sp.a_n, sp.landing_ignition_s
+        )
+
+    def step(self, nav: NavInput, sp: Setpoint | None) -> Command:
+        status = "ok"
+        if sp is None:
+            sp, status = DEFAULT_SETPOINT, "no_setpoint"
+        elif not sp.finite():
+            sp, status = DEFAULT_SETPOINT, "bad_setpoint"
+            self.counters["bad_setpoint"] += 1
+        if not nav.finite():
+            self.counters["nav_invalid"] += 1
+            self.law.reset()
+            return Command(nav.t_s, np.zeros(3), "nav_invalid", self.law.name, counters=dict(self.counters))
+        if nav.degraded:
+            self.counters["nav_degraded_ticks"] += 1
+            status = "nav_degraded" if status == "ok" else status
+        ctx = self.context(nav, sp)
+        if ctx.powered and not self._was_powered:
+            self.law.reset()  # ignition: start from clean integrators (the pad hold wound nothing up)
+        self._was_powered = ctx.powered
+        sp_att = self._attitude_setpoint(nav, sp, ctx.powered)
+        law, fallback_used = self.law, False
+        t0 = time.perf_counter()
+        try:
+            u = np.asarray(law.step(nav, sp_att, ctx), dtype=float).reshape(3)
+            ok = bool(np.all(np.isfinite(u)))
+        except Exception:  # a failing law must never stop the vehicle's control: fall back for this tick
+            u, ok = np.zeros(3), False
+        dt = time.perf_counter() - t0
+        late = self.cfg.realtime and dt > self.cfg.deadline_s
+        if late:
+            self.counters["deadline_misses"] += 1
+        if not ok or late:
+            self.counters["fallback"] += 1
+            fallback_used, status = True, "fallback"
+            u = np.zeros(3)
+            if self.fallback is not None:
+                try:
+                    u = np.asarray(self.fallback.step(nav, sp_att, ctx), dtype=float).reshape(3)
+                    if not np.all(np.isfinite(u)):
+                        u = np.zeros(3)
+                except Exception:
+                    u = np.zeros(3)
+        self.compute_s.append(dt)
+        out, saturated = self.limit(u, ctx, nav)
+        self.law.applied(out, ctx, saturated)
+        if fallback_used and self.fallback is not None:
+            self.fallback.applied(out, ctx, saturated)
+        if saturated:
+            self.counters["saturated_ticks"] += 1
+        return Command(nav.t_s, out, status, law.name, saturated, fallback_used, dt, dict(self.counters))
+
+    def limit(self, u: np.ndarray, ctx: Context, nav: NavInput) -> tuple[np.ndarray, bool]:
+        """The actuator limits (module docstring). Returns the command and whether it was changed."""
+        out = u.copy()
+        saturated = False
+        auth = ctx.dp.authority_nm
+        mag = math.hypot(out[0], out[1])
+        if not ctx.powered:
+            out[:2] = 0.0
+        elif mag > auth:
+            out[:2] *= auth / mag
+            saturated = True
+        if abs(out[2]) > self.wheel_max_torque:
+            out[2] = math.copysign(self.wheel_max_torque, out[2])
+            saturated = True
+        ws = float(nav.wheel_speed_rad_s)
+        # the wheel receives -u_z: u_z of the sign opposite to the wheel speed speeds it up
+        if abs(ws) > self.cfg.wheel_guard_fraction * self.wheel_max_speed and out[2] * ws < 0.0:
+            out[2] = 0.0
+            saturated = True
+            self.counters["wheel_guard_ticks"] += 1
+        return out, saturated

@@ -1,0 +1,266 @@
+"""LQR family (paper §7.3; ROS-free): continuous or discrete, plain or gain scheduled, with or without the
+actuator delay in the design model, for attitude (Third Model) or horizontal velocity (Second Model).
+
+All gains come from python-control (``lqr``, ``dlqr``, ``dlqe``, ``pade``, ``sample_system``) applied to
+the models of :mod:`vtvl_control.models`; nothing here solves a Riccati equation by hand.
+
+* **continuous** (``lqr``): the gain of the continuous model, applied at the tick (as the paper did).
+* **discrete** (``dlqr``): the zero-order-hold model at the tick ``Tc``.
+* **time-delay approximating**, continuous: each input channel through a Padé approximation of its mean
+  delay; the Padé states are not measured, so a Luenberger observer (the stationary Kalman gain of
+  ``dlqe`` on the Padé-augmented model, discretised at ``Tc``: the paper's §6.1 and §8) estimates them
+  from the measured attitude and rate and the commands sent.
+* **time-delay approximating**, discrete: the exact delays (gimbal 3 ticks, wheel half a tick) as command
+  history states, which the controller knows exactly (it remembers what it sent, after the loop's limits).
+* **gain scheduled**: gains precomputed on a grid of thrust (eq. 108, over the loaded motor's range),
+  dynamic pressure (0 to 1.3 x the nominal maximum: the aerodynamic derivatives) and error quaternion
+  ``q_i, q_j`` (eq. 109), interpolated multilinearly at each tick; plain designs use the paper's mean
+  operating point (mean thrust and inertia over the burn, plus the mean dynamic pressure).
+
+State vector fed back (per tick): ``[∫e, e, ω]`` (+ ``v_xy − v_d`` for velocity laws) (+ the Padé
+estimates or the command history). The error integral only runs while the gimbal has authority and is
+held when the loop saturates the command (conditional integration: anti-windup).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+from scipy.interpolate import RegularGridInterpolator
+
+from vtvl_common.quaternion import IDENTITY
+
+from .config import LqrConfig
+from .design import DesignPoint, VehicleDesign
+from .errors import error_quaternion, error_vector, roll_free
+from .interface import Context, NavInput, Setpoint
+from .models import attitude_model, delays_of, discretize_delayed, pade_augment, velocity_model
+
+__all__ = ["LqrVariant", "LqrLaw", "design_gain"]
+
+
+@dataclass(frozen=True)
+class LqrVariant:
+    """Which member of the family."""
+
+    discrete: bool = True
+    delay: bool = True
+    scheduled: bool = False
+    velocity: bool = False
+
+
+def _weights(cfg: LqrConfig, n_plant: int, authority_nm: float, velocity: bool):
+    """Bryson Q (plant states; zeros for augmented states are added by the caller) and R."""
+    qi = cfg.velocity_scale_m_s * 2.0 if velocity else cfg.integral_scale_s  # ∫v (m) or ∫e (s)
+    qd = [qi] * 2 + [cfg.roll_error_scale * 2.0]
+    qd += [cfg.error_scale] * 2 + [cfg.roll_error_scale]
+    qd += [cfg.rate_scale_rad_s] * 2 + [cfg.roll_rate_scale_rad_s]
+    if velocity:
+        qd += [cfg.velocity_scale_m_s] * 2
+    Q = np.diag(1.0 / np.square(qd[:n_plant]))
+    u_g = max(cfg.gimbal_scale * authority_nm, 1e-6)
+    R = np.diag(1.0 / np.square([u_g, u_g, cfg.wheel_scale_nm]))
+    return Q, R
+
+
+def _pad(Q: np.ndarray, n: int) -> np.ndarray:
+    out = np.zeros((n, n))
+    out[: Q.shape[0], : Q.shape[1]] = Q
+    return out
+
+
+@dataclass
+class Gain:
+    """One design: ``K`` on the feedback vector; for Padé designs the observer matrices too."""
+
+    K: np.ndarray
+    n_plant: int
+    Ad: np.ndarray | None = None  # observer model (Padé-augmented, ZOH at Tc)
+    Bd: np.ndarray | None = None
+    L: np.ndarray | None = None
+
+
+def design_gain(
+    dp: DesignPoint,
+    cfg: LqrConfig,
+    variant: LqrVariant,
+    delays,
+    tick_s: float,
+    authority_ref_nm: float,
+    q_op=(1.0, 0.0, 0.0, 0.0),
+) -> Gain:
+    """The LQR gain of ``variant`` at a design point (``authority_ref_nm`` sets the gimbal's R)."""
+    sys = velocity_model(dp) if variant.velocity else attitude_model(dp, q_op)
+    n = sys.nstates
+    Q, R = _weights(cfg, n, authority_ref_nm, variant.velocity)
+    if not variant.delay:
+        if variant.discrete:
+            sd = ct.sample_system(sys, tick_s, "zoh")
+            K, _S, _E = ct.dlqr(sd.A, sd.B, Q, R)
+        else:
+            K, _S, _E = ct.lqr(sys.A, sys.B, Q, R)
+        return Gain(np.asarray(K), n)
+    if variant.discrete:
+        dd = discretize_delayed(sys, tick_s, delays.discrete_ticks)
+        K, _S, _E = ct.dlqr(dd.Ad, dd.Bd, _pad(Q, dd.Ad.shape[0]), R)
+        return Gain(np.asarray(K), n)
+    aug = pade_augment(sys, delays.continuous_s)
+    na = aug.nstates
+    K, _S, _E = ct.lqr(aug.A, aug.B, _pad(Q, na), R)
+    sd = ct.sample_system(aug, tick_s, "zoh")
+    # Luenberger observer of the Padé states: the stationary Kalman gain (dlqe) with process noise on the
+    # Padé states (unmodelled delay dynamics) and small measurement noise on the measured plant states
+    G = np.zeros((na, na - n))
+    G[n:, :] = np.eye(na - n)
+    C = np.hstack([np.eye(n), np.zeros((n, na - n))])
+    L, _P, _Eo = ct.dlqe(sd.A, G, C, np.eye(na - n), 1e-4 * np.eye(n))
+    return Gain(np.asarray(K), n, np.asarray(sd.A), np.asarray(sd.B), np.asarray(L))
+
+
+@functools.lru_cache(maxsize=16)
+def _schedule(design_key, cfg: LqrConfig, variant: LqrVariant, design: VehicleDesign):
+    """Gains on the (thrust, qbar, q_i, q_j) grid (cached per process: campaigns build each once)."""
+    mean = design.mean_point()
+    delays = delays_of(design.vehicle)
+    t_lo, t_hi = design.thrust_range_n()
+    thrusts = np.linspace(t_lo, t_hi, cfg.schedule_thrust_points)
+    qbar_max = 1.3 * design.qbar_max_pa()
+    qbars = np.linspace(0.0, qbar_max, cfg.schedule_qbar_points) if cfg.schedule_qbar_points > 1 else np.zeros(1)
+    nq = round(2 * cfg.schedule_q_max / cfg.schedule_q_step) + 1 if cfg.schedule_q_max > 0 else 1
+    qs = np.linspace(-cfg.schedule_q_max, cfg.schedule_q_max, nq) if nq > 1 else np.zeros(1)
+    h_mean = float(np.mean(design.nominal_ascent.h_m))
+    Ks = None
+    extra = None
+    for it_, thr in enumerate(thrusts):
+        auth = thr * math.sin(design.vehicle.gimbal.limit_rad) * max(mean.lever_m, 0.0)
+        for iq, qbar in enumerate(qbars):
+            v = design.airspeed_for_qbar(qbar, h_mean)
+            ma, mq, _ = design.aero_derivatives(v, h_mean, mean.cg_from_tail_m)
+            dp = mean.replace(
+                thrust_n=float(thr), authority_nm=auth, airspeed_m_s=v, qbar_pa=qbar, m_alpha_nm_rad=ma, m_q_nm_s_rad=mq
+            )
+            for ii, qi in enumerate(qs):
+                for ij, qj in enumerate(qs):
+                    w = math.sqrt(max(1.0 - qi * qi - qj * qj, 1e-6))
+                    g = design_gain(dp, cfg, variant, delays, design.tick_s, auth, (w, qi, qj, 0.0))
+                    if Ks is None:
+                        Ks = np.zeros((len(thrusts), len(qbars), len(qs), len(qs), *g.K.shape))
+                        extra = g
+                    Ks[it_, iq, ii, ij] = g.K
+    axes = (thrusts, qbars, qs, qs)
+    interp = RegularGridInterpolator(
+        tuple(a if len(a) > 1 else np.array([a[0], a[0] + 1.0]) for a in axes),
+        _widen(Ks, axes),
+        bounds_error=False,
+        fill_value=None,
+    )
+    return interp, axes, extra
+
+
+def _widen(Ks: np.ndarray, axes) -> np.ndarray:
+    """Duplicate singleton grid axes (RegularGridInterpolator needs two points per axis)."""
+    for i, a in enumerate(axes):
+        if len(a) == 1:
+            Ks = np.concatenate([Ks, Ks], axis=i)
+    return Ks
+
+
+class LqrLaw:
+    """One LQR controller (see the module docstring for the variants).
+
+    Parameters
+    ----------
+    design : VehicleDesign
+        The vehicle's design model.
+    cfg : LqrConfig
+        Weights, error term and scheduling grid.
+    variant : LqrVariant
+        Continuous / discrete, delay model, scheduling, velocity.
+    name : str
+        Registry name (reported in the status).
+    """
+
+    def __init__(self, design: VehicleDesign, cfg: LqrConfig, variant: LqrVariant, name: str = "lqr"):
+        self.name = name
+        self.design = design
+        self.cfg = cfg
+        self.variant = variant
+        self.tick_s = design.tick_s
+        self.delays = delays_of(design.vehicle)
+        if variant.delay and variant.discrete:
+            g = design.vehicle.gimbal
+            if abs(g.sample_s - design.tick_s) > 1e-12:
+                raise ValueError("the discrete delay model needs gimbal.sample_s == integration.tick_s")
+        self.mean = design.mean_point()
+        self.gain = design_gain(self.mean, cfg, variant, self.delays, self.tick_s, self.mean.authority_nm)
+        self.n_plant = self.gain.n_plant
+        self._interp = None
+        if variant.scheduled:
+            self._interp, self.grid, _ = _schedule(id(design), cfg, variant, design)
+        self.history = np.zeros(self.gain.K.shape[1] - self.n_plant)  # command history or Padé estimates
+        self.reset()
+
+    def reset(self) -> None:
+        self.integral = np.zeros(3)
+        self.history = np.zeros(self.gain.K.shape[1] - self.n_plant)
+        self._last_e = np.zeros(3)
+        self._integrated = False
+        self._z_pred: np.ndarray | None = None
+
+    # -- the feedback vector ------------------------------------------------------------------------------
+    def _error(self, nav: NavInput, sp: Setpoint) -> np.ndarray:
+        q_nd = IDENTITY if self.variant.velocity else sp.q_nd
+        return error_vector(nav.q_nb, q_nd, self.cfg.error_term)
+
+    def _gain_now(self, nav: NavInput, sp: Setpoint, ctx: Context) -> np.ndarray:
+        if self._interp is None:
+            return self.gain.K
+        q_e = roll_free(error_quaternion(nav.q_nb, IDENTITY if self.variant.velocity else sp.q_nd))
+        lim = self.cfg.schedule_q_max
+        pt = [ctx.dp.thrust_n, ctx.dp.qbar_pa, float(np.clip(q_e[1], -lim, lim)), float(np.clip(q_e[2], -lim, lim))]
+        thr = self.grid[0]
+        pt[0] = float(np.clip(pt[0], thr[0], thr[-1]))
+        pt[1] = float(np.clip(pt[1], self.grid[1][0], self.grid[1][-1]))
+        return self._interp(pt)[0]
+
+    def step(self, nav: NavInput, sp: Setpoint, ctx: Context) -> np.ndarray:
+        e = self._error(nav, sp)
+        v_err = np.asarray(nav.v_n[:2], dtype=float) - np.asarray(sp.v_n[:2], dtype=float)
+        if self.variant.velocity:  # Second Model: the x, y integral states integrate the velocity error
+            e_int = np.array([v_err[0], v_err[1], e[2]])
+        else:
+            e_int = e
+        self._last_e = e_int
+        if ctx.powered:
+            self.integral = self.integral + e_int * self.tick_s
+            self._integrated = True
+        else:
+            self._integrated = False
+        w_err = np.asarray(nav.omega_b, dtype=float) - np.asarray(sp.omega_d, dtype=float)
+        x = np.concatenate([self.integral, e, w_err])
+        if self.variant.velocity:
+            x = np.concatenate([x, v_err])
+        self._x_plant = x
+        K = self._gain_now(nav, sp, ctx)
+        z = np.concatenate([x, self.history])
+        return -(K @ z)
+
+    def applied(self, u: np.ndarray, ctx: Context, saturated: bool) -> None:
+        if saturated and self._integrated:  # conditional integration: hold the integral while saturated
+            self.integral = self.integral - self._last_e * self.tick_s
+        if not self.variant.delay or self.history.size == 0:
+            return
+        if self.variant.discrete:
+            m = 3
+            self.history = np.concatenate([u, self.history[: self.history.size - m]])
+            return
+        g = self.gain  # Padé states: predictor-form observer z+ = Ad z + Bd u + L (x - C z)
+        n = self.n_plant
+        z_pred = self._z_pred if self._z_pred is not None else np.concatenate([self._x_plant, self.history])
+        innov = self._x_plant - z_pred[:n]
+        self._z_pred = g.Ad @ z_pred + g.Bd @ u + g.L @ innov
+        self.history = self._z_pred[n:]
