@@ -4,6 +4,7 @@
     scripts/run_sil.py                           # default flight, recorded to runs/<date>-seed0/bag
     scripts/run_sil.py --seed 3 --wind-speed 4 --summary-json out.json
     scripts/run_sil.py --controller open_loop --open-loop fire_landing_at_s=8.0
+    scripts/run_sil.py --controller lqr_d_td --nav riekf     # the delay-approximating LQR on the RIEKF
     scripts/run_sil.py --config my_vehicle.yaml --set airframe.dry_mass_kg=0.6
 
 Exit status: 0 completed flight, 1 failed run (a node died, wall-clock timeout), 2 bad configuration,
@@ -55,8 +56,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--controller",
         default="none",
-        choices=sil.CONTROLLERS,
-        help="controller node: none (open loop, zero command) or open_loop (a command profile node)",
+        metavar="NAME",
+        help="none (zero command), open_loop (a command profile node), a control law (--list-controllers) "
+        "or package.module:Class (your ControlLaw); feedback laws need --nav",
+    )
+    ap.add_argument("--list-controllers", action="store_true", help="print the controller names, one per line")
+    ap.add_argument(
+        "--control-set",
+        type=_kv,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="controller parameter, e.g. lqr.error_scale=0.02 or loop.max_tilt_cmd_rad=0.1",
     )
     ap.add_argument(
         "--nav",
@@ -100,6 +111,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--plot", action="store_true", help="write PNG plots of the bag into <run dir>/plots")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     a = ap.parse_args(argv)
+    if a.list_controllers:
+        print("\n".join(sil.CONTROLLERS))
+        return 0
 
     overrides = dict(a.set)
     if a.wind_speed is not None:
@@ -116,6 +130,7 @@ def main(argv: list[str] | None = None) -> int:
         nav=a.nav,
         nav_overrides=dict(a.nav_set),
         open_loop=dict(a.open_loop),
+        control_overrides=dict(a.control_set),
         bag=a.bag,
         record=not a.no_bag,
         run_dir=a.run_dir,

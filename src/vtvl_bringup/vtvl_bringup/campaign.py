@@ -66,6 +66,7 @@ __all__ = [
     "pad_heading_survey_error",
     "run_nav_config",
     "plant_ticks",
+    "NodeTicks",
     "fly",
     "run_one",
     "run_campaign",
@@ -173,31 +174,43 @@ class _GnssAsSent:
         )
 
 
-def plant_ticks(
-    outputs: Iterable[Any], nav: NavConfig, vehicle: VehicleConfig
-) -> Iterator[tuple[list[Tick], int, Any]]:
-    """Per plant output (tick k, stamp ``k * tick_ns``) the Ticks the nav node releases after receiving it.
+class NodeTicks:
+    """The nav node's view of the plant outputs, one output at a time: feeds a
+    :class:`~vtvl_nav.ticks.TickAssembler` in the sim node's publication order (/clock, /imu, /baro, /gnss,
+    events), with its stamps (``round(t_s * 1e9)``) and conversions; :meth:`feed` returns the Ticks the nav
+    node releases after receiving output k."""
 
-    Yields ``(ticks, t_ns, output)``; feeds a :class:`TickAssembler` in the sim node's publication order
-    (/clock, /imu, /baro, /gnss, events), with its stamps (``round(t_s * 1e9)``) and conversions.
-    """
-    asm = TickAssembler(nav)
-    tick_ns = round(vehicle.integration.tick_s * 1e9)
-    gnss = _GnssAsSent(vehicle, nav) if nav.gnss.enabled else None
-    for k, out in enumerate(outputs):
-        t_ns = k * tick_ns
+    def __init__(self, nav: NavConfig, vehicle: VehicleConfig):
+        self.asm = TickAssembler(nav)
+        self.tick_ns = round(vehicle.integration.tick_s * 1e9)
+        self.gnss = _GnssAsSent(vehicle, nav) if nav.gnss.enabled else None
+
+    def feed(self, k: int, out) -> tuple[list[Tick], int]:
+        asm = self.asm
+        t_ns = k * self.tick_ns
         asm.announce(t_ns)
         for t, gyro, accel in out.imu:
             asm.add_imu(_ns_from_s(t), np.array([float(x) for x in gyro]), np.array([float(x) for x in accel]))
         for t, p in out.baro:
             asm.add_baro(_ns_from_s(t), float(p))
-        if gnss is not None:
+        if self.gnss is not None:
             for fix in getattr(out, "gnss", ()):
-                asm.add_gnss(*gnss.sample(fix))
+                asm.add_gnss(*self.gnss.sample(fix))
         for ev in out.events:
             if ev.name in END_EVENTS:
                 asm.end_at(_ns_from_s(ev.t_s))
-        yield asm.ready(), t_ns, out
+        return asm.ready(), t_ns
+
+
+def plant_ticks(
+    outputs: Iterable[Any], nav: NavConfig, vehicle: VehicleConfig
+) -> Iterator[tuple[list[Tick], int, Any]]:
+    """Per plant output (tick k, stamp ``k * tick_ns``) the Ticks the nav node releases after receiving it
+    (:class:`NodeTicks`). Yields ``(ticks, t_ns, output)``."""
+    node = NodeTicks(nav, vehicle)
+    for k, out in enumerate(outputs):
+        ticks, t_ns = node.feed(k, out)
+        yield ticks, t_ns, out
 
 
 def fly(sc: Scenario, seed: int, filters: Sequence[str]) -> dict[str, Any]:

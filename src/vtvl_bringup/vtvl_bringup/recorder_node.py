@@ -4,6 +4,8 @@ Parameters
 ----------
 bag_path : str            bag directory to create (must not exist); default ``bags/<UTC time>``
 topics : string[]         topics to record; empty or unset = every topic that appears in the graph
+record_others : bool      also record every other topic that appears in the graph (default true), so a new
+                          node's topics are never silently left out; the listed ones are awaited and warned about
 types : string[]          optional message types parallel to ``topics`` (else discovered from the graph)
 discovery_timeout_s : float   warn about listed topics still missing after this wall time (keeps looking)
 qos_depth : int           KEEP_LAST depth of every subscription (default 5000)
@@ -51,6 +53,7 @@ class RecorderNode(Node):
         chunk = int(self.declare_parameter("chunk_size_bytes", 256 * 1024).value)
         flush_s = float(self.declare_parameter("flush_period_s", 1.0).value)
         progress_topic = self.declare_parameter("progress_topic", "/recorder/progress").value
+        self._others = bool(self.declare_parameter("record_others", True).value)
         if types and len(types) != len(topics):
             raise ValueError(f"'types' must be empty or as long as 'topics' ({len(types)} != {len(topics)})")
         self._all = not topics
@@ -89,7 +92,8 @@ class RecorderNode(Node):
         if self._closed:
             return
         graph = dict(self.get_topic_names_and_types())
-        names = list(graph) if self._all else self.missing
+        names = list(graph) if (self._all or self._others) else self.missing
+        names += [t for t in self.missing if t not in graph]
         for topic in names:
             if topic in self._subs or topic in self._ignored:
                 continue

@@ -1,8 +1,13 @@
 """In-process runner: the same core objects as the graph, called in the same tick order, without DDS.
 
 For Monte Carlo campaigns and for tests. The sim node's loop is: publish tick k (outputs of the last
-step), collect the tick-k inputs, step. Here the "inputs" come from calling the controller core directly.
-Given a seed, the truth trajectory is identical to the graph's (tests/graph/test_lockstep.py).
+step), collect the tick-k inputs, step. Here the "inputs" come from calling the cores directly: a
+commander with ``step(t_s) -> (moment, fire)`` (the open-loop node), or one that also sees the tick's
+output first (``observe(k, output)``): :class:`ClosedLoop` runs the navigation core (or the truth
+pass-through) and the control loop exactly as the nav and control nodes do, with the messages'
+conversions (Odometry carries the body-frame velocity, so the velocity makes the same round trip).
+Given a seed, the truth trajectory is identical to the graph's (tests/graph/test_lockstep.py,
+tests/graph/test_control_graph.py).
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_sim.plant import Plant
 from vtvl_sim.summary import FlightSummary
 
-__all__ = ["InProcessResult", "iter_outputs", "run_in_process"]
+__all__ = ["InProcessResult", "iter_outputs", "run_in_process", "ClosedLoop", "as_sent"]
 
 
 @dataclass
@@ -48,6 +53,8 @@ def iter_outputs(plant: Plant, commander: Any | None, vehicle: VehicleConfig) ->
         if commander is None:
             cmd = np.zeros(3)
         else:
+            if hasattr(commander, "observe"):
+                commander.observe(k, out)
             cmd, f = commander.step((k * tick_ns) * 1e-9)
             fire = fire or bool(f)
         out = plant.step(np.asarray(cmd, dtype=float), fire)
@@ -95,3 +102,95 @@ def run_in_process(
             on_tick(out)
     res = summary.finish(wall_time_s=time.perf_counter() - wall0)
     return InProcessResult(res, np.array(ts), np.array(ps), np.array(vs), np.array(qs), np.array(ws), outs)
+
+
+def as_sent(p_n, v_n, q_nb, omega_b):
+    """``(p_n, v_n, q_nb, omega_b)`` after the trip through nav_msgs/Odometry (body-frame twist): the
+    arithmetic of :func:`vtvl_common.ros.conversions.odom_msg` and ``odom_arrays``, without ROS."""
+    from vtvl_common.quaternion import to_rotmat
+
+    q = np.array([float(x) for x in q_nb])
+    v_b = to_rotmat(q).T @ np.asarray(v_n, dtype=float)
+    v_b = np.array([float(x) for x in v_b])
+    return (
+        np.array([float(x) for x in p_n]),
+        to_rotmat(q) @ v_b,
+        q,
+        np.array([float(x) for x in omega_b]),
+    )
+
+
+class ClosedLoop:
+    """Navigation + control cores in the graph's tick order (``--nav``, ``--controller``), for the runner.
+
+    Parameters
+    ----------
+    vehicle : VehicleConfig
+        Validated vehicle (motor paths absolute or relative to ``config_dir``).
+    nav : {"truth", "riekf", "ekf"} or "package.module:Class"
+        The estimator (``truth``: /truth/odom passed through, as ``vtvl_nav_truth``).
+    controller : str
+        A :mod:`vtvl_control.registry` name (or ``package.module:Class``).
+    nav_cfg : NavConfig, optional
+        Navigation parameters (default: :func:`vtvl_bringup.nav_tuning.nav_config` of the vehicle, as
+        ``run_sil.py`` uses).
+    control_overrides : dict, optional
+        ``ControlConfig`` keys, as ``--control-set``.
+    config_dir : Path, optional
+        Folder the motor paths are relative to.
+    """
+
+    def __init__(self, vehicle, nav: str, controller: str, nav_cfg=None, control_overrides=None, config_dir=None):
+        from vtvl_bringup.campaign import NodeTicks
+        from vtvl_bringup.nav_eval import make_core
+        from vtvl_bringup.nav_tuning import nav_config
+        from vtvl_common.params import from_flat
+        from vtvl_control.config import ControlConfig
+        from vtvl_control.design import VehicleDesign
+        from vtvl_control.registry import make_loop
+        from vtvl_nav.navigator import Navigator
+
+        self.vehicle = vehicle
+        self.nav_kind = nav
+        self.nav_cfg = nav_cfg if nav_cfg is not None else nav_config(vehicle)
+        self.navigator = None if nav == "truth" else Navigator(self.nav_cfg, make_core(nav, self.nav_cfg))
+        self.ticks = None if nav == "truth" else NodeTicks(self.nav_cfg, vehicle)
+        cfg = from_flat(ControlConfig, {"controller": controller, **(control_overrides or {})}, source="control")
+        self.loop = make_loop(controller, VehicleDesign.from_config(vehicle, Path(config_dir or Path.cwd())), cfg)
+        self.tick_ns = round(vehicle.integration.tick_s * 1e9)
+        self.commands: list = []
+        self.nav_states: list = []
+        self._cmd = np.zeros(3)
+
+    def observe(self, k: int, out) -> None:
+        """Tick k's plant output: the nav estimate stamped on the tick, then the control loop's command."""
+        from vtvl_control.interface import NavInput
+
+        t_ns = k * self.tick_ns
+        if self.navigator is None:
+            tr = out.truth
+            p, v, q, w = as_sent(tr.p_n, tr.v_n, tr.q_nb, tr.omega_b)
+            degraded = False
+        else:
+            ticks, _ = self.ticks.feed(k, out)
+            s = None
+            for tick in ticks:
+                s = self.navigator.step(tick)
+                self.nav_states.append(s)
+            if s is None or round(s.t_s * 1e9) != t_ns:
+                raise RuntimeError(f"navigation produced no estimate for tick {t_ns * 1e-9:.3f} s")
+            p, v, q, w = as_sent(s.p_n, s.v_n, s.q_nb, s.omega_b)
+            degraded = s.mode == "degraded" and self.nav_kind in ("riekf", "ekf")
+        nav = NavInput(t_ns * 1e-9, p, v, q, w, float(out.actuators.wheel_speed_rad_s), degraded)
+        cmd = self.loop.step(nav, _default_setpoint())
+        self.commands.append(cmd)
+        self._cmd = np.array([float(x) for x in cmd.moment_b_nm])
+
+    def step(self, t_s: float):
+        return self._cmd, False
+
+
+def _default_setpoint():
+    from vtvl_control.loop import DEFAULT_SETPOINT
+
+    return DEFAULT_SETPOINT

@@ -22,11 +22,15 @@ from vtvl_bringup.open_loop import OpenLoopConfig
 from vtvl_common.params import ConfigError, flatten, from_flat, load_params_file, params_yaml
 from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_common.vehicle.motor import EngError, load_eng
+from vtvl_control import registry as control_registry
+from vtvl_control.config import ControlConfig
 from vtvl_sim.config import SimRunConfig
 from vtvl_sim.plant import Plant
 
 EXIT_OK, EXIT_FAIL, EXIT_CONFIG, EXIT_GRAPH, EXIT_ABORT = 0, 1, 2, 3, 4
-CONTROLLERS = ("none", "open_loop")
+#: --controller choices: none (zero command, no lockstep partner), open_loop (a command profile node), then
+#: every control law of vtvl_control (or package.module:Class, run by vtvl_control_plugin)
+CONTROLLERS = ("none", "open_loop", *(c for c in control_registry.CONTROLLERS if c != "none"))
 NAVS = ("none", "truth", "riekf", "ekf")
 NAV_EXECUTABLES = {"truth": "vtvl_nav_truth", "riekf": "vtvl_nav_riekf", "ekf": "vtvl_nav_ekf"}
 #: every topic the recorder takes (DESIGN.md §5)
@@ -36,6 +40,7 @@ RECORDED_TOPICS = {
     "/baro": "sensor_msgs/msg/FluidPressure",
     "/truth/odom": "nav_msgs/msg/Odometry",
     "/truth/actuators": "sensor_msgs/msg/JointState",
+    "/wheel/encoder": "sensor_msgs/msg/JointState",
     "/vehicle/events": "diagnostic_msgs/msg/DiagnosticArray",
     "/control/cmd": "geometry_msgs/msg/Vector3Stamped",
     "/guidance/motor": "sensor_msgs/msg/JointState",
@@ -43,7 +48,7 @@ RECORDED_TOPICS = {
 GNSS_TOPICS = {"/gnss/fix": "sensor_msgs/msg/NavSatFix", "/gnss/vel": "geometry_msgs/msg/TwistWithCovarianceStamped"}
 NAV_TOPICS = {"/nav/odom": "nav_msgs/msg/Odometry"}
 FILTER_TOPICS = {"/nav/imu_bias": "sensor_msgs/msg/Imu", "/nav/status": "diagnostic_msgs/msg/DiagnosticArray"}
-SIM_TOPICS = ("/clock", "/imu", "/baro", "/truth/odom", "/truth/actuators", "/vehicle/events")
+SIM_TOPICS = ("/clock", "/imu", "/baro", "/truth/odom", "/truth/actuators", "/wheel/encoder", "/vehicle/events")
 
 
 @dataclass
@@ -57,6 +62,7 @@ class SilOptions:
     nav: str = "none"
     nav_overrides: dict[str, Any] = field(default_factory=dict)
     open_loop: dict[str, Any] = field(default_factory=dict)
+    control_overrides: dict[str, Any] = field(default_factory=dict)
     bag: Path | None = None
     record: bool = True
     run_dir: Path | None = None
@@ -80,8 +86,14 @@ class Prepared:
 
 def prepare(opts: SilOptions) -> Prepared:
     """Validate everything a run needs; raises ConfigError / EngError before any process starts."""
-    if opts.controller not in CONTROLLERS:
-        raise ConfigError("--controller", "", f"unknown controller {opts.controller!r}; choose from {CONTROLLERS}")
+    if opts.controller not in CONTROLLERS and ":" not in opts.controller:
+        raise ConfigError(
+            "--controller", "", f"unknown controller {opts.controller!r}; choose from {', '.join(CONTROLLERS)}"
+        )
+    if is_feedback(opts.controller) and opts.nav == "none":
+        raise ConfigError(
+            "--controller", "", f"{opts.controller} flies on /nav/odom: choose an estimator with --nav truth|riekf|ekf"
+        )
     if opts.nav not in NAVS:
         raise ConfigError("--nav", "", f"unknown navigation {opts.nav!r}; choose from {NAVS}")
     sources = [paths.default_vehicle_config(), *opts.config_files]
@@ -128,13 +140,32 @@ def prepare(opts: SilOptions) -> Prepared:
             "lockstep.sample_timeout_s",
             f"must be below --lockstep-timeout ({opts.lockstep_timeout_s} s), or a degraded nav tick is a sim fault",
         )
+    ctrl_flat: dict[str, Any] = {}
+    if is_feedback(opts.controller):
+        ctrl = from_flat(
+            ControlConfig, {"controller": opts.controller, **opts.control_overrides}, source="--control-set"
+        )
+        try:  # build the law now: a bad name or an unusable design fails before any process starts
+            from vtvl_control.design import VehicleDesign
+
+            control_registry.make_loop(opts.controller, VehicleDesign.from_config(vehicle, Path("/")), ctrl)
+        except ValueError as exc:
+            raise ConfigError("--controller", "", str(exc)) from None
+        ctrl_flat = {**flatten(ctrl), **{f"vehicle.{k}": v for k, v in flatten(vehicle).items()}}
+        ctrl_flat["use_nav_status"] = opts.nav in ("riekf", "ekf")
     params = {
         "vtvl_sim": flatten(vehicle),
         "run": flatten(run),
         "vtvl_open_loop": flatten(ol),
         "vtvl_nav": flatten(nav),
+        "vtvl_control": ctrl_flat,
     }
     return Prepared(vehicle, sources, params)
+
+
+def is_feedback(controller: str) -> bool:
+    """True for a vtvl_control law (a node on /nav/odom), False for none and open_loop."""
+    return controller not in ("none", "open_loop")
 
 
 def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
@@ -150,11 +181,14 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     summary_path = run_dir / "sim_summary.json"
     with_ctrl = opts.controller != "none"
     with_nav = opts.nav != "none"
-    inputs = (["/control/cmd", "/guidance/motor"] if with_ctrl else []) + (["/nav/odom"] if with_nav else [])
+    feedback = is_feedback(opts.controller)
+    inputs = (["/control/cmd"] if with_ctrl else []) + (["/guidance/motor"] if opts.controller == "open_loop" else [])
+    inputs += ["/nav/odom"] if with_nav else []
     # who must be matched before tick 0: the recorder on every sim topic, the controller and nav on theirs
     sim_topics = list(SIM_TOPICS) + (list(GNSS_TOPICS) if prep.vehicle.gnss.enabled else [])
     want = {t: int(opts.record) for t in sim_topics}
-    want["/clock"] += int(with_ctrl)
+    want["/clock"] += int(opts.controller == "open_loop")
+    want["/wheel/encoder"] += int(feedback)
     if opts.nav == "truth":
         want["/truth/odom"] += 1
     elif with_nav:
@@ -181,6 +215,7 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
         "vtvl_sim": sim_params,
         "vtvl_open_loop": prep.params["vtvl_open_loop"],
         "vtvl_nav": prep.params["vtvl_nav"],
+        "vtvl_control": prep.params["vtvl_control"],
         "vtvl_recorder": {"bag_path": str(bag), "topics": list(recorded), "types": list(recorded.values())},
     }
     params_file = run_dir / "params.yaml"
@@ -209,8 +244,11 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
             graph.start("recorder", [executable("vtvl_recorder"), *ros], stop_order=2)
         if with_nav:
             graph.start(f"nav_{opts.nav}", [executable(NAV_EXECUTABLES[opts.nav]), *ros], stop_order=1)
-        if with_ctrl:
+        if opts.controller == "open_loop":
             graph.start(opts.controller, [executable("vtvl_open_loop"), *ros], stop_order=1)
+        elif feedback:
+            exe = f"vtvl_control_{control_registry.family_of(opts.controller)}"
+            graph.start("control", [executable(exe), *ros], stop_order=1)
         sim = graph.start("sim", [executable("vtvl_sim"), *ros], expected_exit=True, on_line=bar.feed)
         sim_rc = graph.wait(sim, opts.wall_timeout_s, stop)
     finally:

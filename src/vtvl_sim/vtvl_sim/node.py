@@ -1,7 +1,8 @@
 """The sim node: owns time, runs the plant in lockstep with the graph (DESIGN.md §5, §6).
 
 Per tick k it publishes /clock(t_k), the sensor samples stamped in (t_{k-1}, t_k], /truth/odom,
-/truth/actuators and any /vehicle/events, then spins until every lockstep input stamped t_k has arrived
+/truth/actuators, the wheel encoder /wheel/encoder (speed at t_k) and any /vehicle/events, then spins
+until every lockstep input stamped t_k has arrived
 (or the wall-clock timeout passes: a fault, safe command), and only then steps the plant to t_{k+1}.
 All physics is in :class:`vtvl_sim.plant.Plant`; this file only moves data.
 """
@@ -53,6 +54,7 @@ class SimNode(Node):
             "odom": self.create_publisher(cv.Odometry, "/truth/odom", q),
             "act": self.create_publisher(JointState, "/truth/actuators", q),
             "events": self.create_publisher(cv.DiagnosticArray, "/vehicle/events", q),
+            "encoder": self.create_publisher(JointState, "/wheel/encoder", q),
         }
         if self.cfg.gnss.enabled:
             self.pub["gnss_fix"] = self.create_publisher(cv.NavSatFix, "/gnss/fix", q)
@@ -120,6 +122,7 @@ class SimNode(Node):
         self._publish(
             "act", cv.actuators_msg(t_ns, act.gimbal_rad, act.wheel_speed_rad_s, act.wheel_torque_nm, act.thrust_n)
         )
+        self._publish("encoder", cv.encoder_msg(t_ns, act.wheel_speed_rad_s))
         for ev in out.events:
             self._event(cv.ns_from_s(ev.t_s), ev.name, ev.message, ev.values)
 

@@ -16,6 +16,7 @@ from geometry_msgs.msg import TwistWithCovarianceStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix, NavSatStatus
+from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from vtvl_common.quaternion import to_rotmat
 
@@ -26,6 +27,8 @@ BODY_FRAME = "base_link"
 ACTUATOR_JOINTS = ("gimbal_x", "gimbal_y", "wheel", "ascent_motor", "landing_motor")
 #: joint name of the landing-motor fire command on /guidance/motor
 LANDING_MOTOR_JOINT = "landing_motor"
+#: joint name of the wheel encoder on /wheel/encoder
+WHEEL_JOINT = "wheel"
 
 
 def ns_from_s(t_s: float) -> int:
@@ -270,5 +273,98 @@ def nav_status_msg(t_ns: int, filter_name: str, mode: str, counters: Mapping[str
     st = DiagnosticStatus(name=f"nav/{filter_name}", message=mode, hardware_id="vtvl_nav")
     st.level = bytes([level])
     st.values = [KeyValue(key=str(k), value=str(v)) for k, v in sorted(counters.items())]
+    m.status = [st]
+    return m
+
+
+def encoder_msg(t_ns: int, wheel_speed_rad_s: float) -> JointState:
+    """/wheel/encoder: joint ``wheel``, velocity = wheel speed relative to the body (rad/s), at the tick."""
+    m = JointState()
+    m.header.stamp = stamp(t_ns)
+    m.header.frame_id = BODY_FRAME
+    m.name = [WHEEL_JOINT]
+    m.velocity = [float(wheel_speed_rad_s)]
+    return m
+
+
+def encoder_speed(m: JointState) -> float:
+    """Wheel speed (rad/s) of a /wheel/encoder message (NaN if the joint is missing)."""
+    for name, vel in zip(m.name, m.velocity):
+        if name == WHEEL_JOINT:
+            return float(vel)
+    return float("nan")
+
+
+def setpoint_msg(
+    t_ns: int,
+    mode: str,
+    q_nd: np.ndarray,
+    omega_d: np.ndarray,
+    v_n: np.ndarray,
+    a_n: np.ndarray,
+    landing_ignition_s: float | None = None,
+) -> MultiDOFJointTrajectory:
+    """/guidance/setpoint (docs/interfaces.md): one point, one transform.
+
+    ``joint_names = [mode]`` (attitude | velocity | acceleration); ``points[0].transforms[0].rotation`` =
+    desired attitude q_nd, ``.translation.z`` = landing-motor ignition time (s, NaN: not fired);
+    ``velocities[0].linear`` = desired velocity (n), ``.angular`` = desired body rate; ``accelerations[0]
+    .linear`` = desired acceleration (n). ``points[0].time_from_start`` = 0.
+    """
+    from geometry_msgs.msg import Transform, Twist
+
+    m = MultiDOFJointTrajectory()
+    m.header.stamp = stamp(t_ns)
+    m.header.frame_id = WORLD_FRAME
+    m.joint_names = [mode]
+    tr = Transform()
+    tr.rotation.w, tr.rotation.x, tr.rotation.y, tr.rotation.z = (float(x) for x in q_nd)
+    tr.translation.z = float("nan") if landing_ignition_s is None else float(landing_ignition_s)
+    vel, acc = Twist(), Twist()
+    vel.linear.x, vel.linear.y, vel.linear.z = (float(x) for x in v_n)
+    vel.angular.x, vel.angular.y, vel.angular.z = (float(x) for x in omega_d)
+    acc.linear.x, acc.linear.y, acc.linear.z = (float(x) for x in a_n)
+    pt = MultiDOFJointTrajectoryPoint()
+    pt.transforms = [tr]
+    pt.velocities = [vel]
+    pt.accelerations = [acc]
+    m.points = [pt]
+    return m
+
+
+def setpoint_fields(m: MultiDOFJointTrajectory):
+    """``(t_ns, mode, q_nd, omega_d, v_n, a_n, landing_ignition_s)`` of a /guidance/setpoint message;
+    ``None`` fields where the message lacks them (the controller then reports a bad setpoint)."""
+    t = stamp_ns(m.header.stamp)
+    if not m.joint_names or not m.points or not m.points[0].transforms:
+        return t, None, None, None, None, None, None
+    pt = m.points[0]
+    r = pt.transforms[0].rotation
+    q = np.array([r.w, r.x, r.y, r.z])
+    li = pt.transforms[0].translation.z
+    z3 = np.zeros(3)
+    v = pt.velocities[0] if pt.velocities else None
+    a = pt.accelerations[0] if pt.accelerations else None
+    v_n = np.array([v.linear.x, v.linear.y, v.linear.z]) if v else z3
+    w_d = np.array([v.angular.x, v.angular.y, v.angular.z]) if v else z3
+    a_n = np.array([a.linear.x, a.linear.y, a.linear.z]) if a else z3
+    return t, m.joint_names[0], q, w_d, v_n, a_n, (None if not np.isfinite(li) else float(li))
+
+
+def control_status_msg(
+    t_ns: int, law: str, status: str, compute_s: float, counters: Mapping[str, int]
+) -> DiagnosticArray:
+    """/control/status: one DiagnosticStatus ``name = law``, ``message = status`` (ok | no_setpoint |
+    bad_setpoint | nav_invalid | nav_degraded | fallback), level 0 for ok else 1; values: ``compute_ms``
+    and the loop's counters."""
+    m = DiagnosticArray()
+    m.header.stamp = stamp(t_ns)
+    st = DiagnosticStatus()
+    st.level = bytes([0 if status == "ok" else 1])
+    st.name = law
+    st.message = status
+    st.hardware_id = "vtvl_control"
+    st.values = [KeyValue(key="compute_ms", value=repr(compute_s * 1e3))]
+    st.values += [KeyValue(key=str(k), value=str(v)) for k, v in counters.items()]
     m.status = [st]
     return m

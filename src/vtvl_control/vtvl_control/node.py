@@ -1,0 +1,115 @@
+"""Controller nodes (one executable per family: ``vtvl_control_lqr``, ``_pid``, ``_mpc``, ``_nmpc``,
+``_plugin``; the variant is the ``controller`` parameter).
+
+Message-driven lockstep participant: for each tick it joins ``/nav/odom`` and ``/wheel/encoder`` (and
+``/guidance/setpoint`` when ``use_setpoint``, ``/nav/status`` when ``use_nav_status``) on their exact stamp,
+runs :meth:`vtvl_control.loop.ControlLoop.step` and publishes ``/control/cmd`` and ``/control/status``
+stamped on the tick. Without a guidance node the setpoint is the loop's default (upright, at rest).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from vtvl_common.lockstep import ExactSync
+from vtvl_common.params import ConfigError
+from vtvl_common.ros import conversions as cv
+from vtvl_common.ros.params import declare_schema, read_schema
+from vtvl_common.ros.qos import LOCKSTEP_QOS
+from vtvl_common.ros.spin import spin_node
+from vtvl_common.vehicle.config import VehicleConfig
+from vtvl_control.config import ControlConfig
+from vtvl_control.design import VehicleDesign
+from vtvl_control.interface import NavInput, Setpoint
+from vtvl_control.loop import DEFAULT_SETPOINT
+from vtvl_control.registry import family_of, make_loop
+
+NAME = "vtvl_control"
+
+
+class ControlNode(Node):
+    def __init__(self, family: str) -> None:
+        super().__init__(NAME)
+        declare_schema(self, ControlConfig)
+        declare_schema(self, VehicleConfig, prefix="vehicle.")
+        self.use_setpoint = bool(self.declare_parameter("use_setpoint", False).value)
+        self.use_status = bool(self.declare_parameter("use_nav_status", False).value)
+        self.cfg: ControlConfig = read_schema(self, ControlConfig)
+        vehicle: VehicleConfig = read_schema(self, VehicleConfig, prefix="vehicle.")
+        try:
+            fam = family_of(self.cfg.controller)
+        except ValueError as exc:
+            raise ConfigError("ROS parameters", "controller", str(exc)) from None
+        if fam != family and not (family == "lqr" and fam == "none"):
+            raise ConfigError("ROS parameters", "controller", f"{self.cfg.controller!r} is not a {family} controller")
+        design = VehicleDesign.from_config(vehicle, Path(self.cfg.config_dir or "."))
+        try:
+            self.loop = make_loop(self.cfg.controller, design, self.cfg)
+        except ValueError as exc:
+            raise ConfigError("ROS parameters", "controller", str(exc)) from None
+        q = LOCKSTEP_QOS
+        self.cmd_pub = self.create_publisher(Vector3Stamped, "/control/cmd", q)
+        self.status_pub = self.create_publisher(DiagnosticArray, "/control/status", q)
+        parts = (
+            ["nav", "encoder"] + (["setpoint"] if self.use_setpoint else []) + (["status"] if self.use_status else [])
+        )
+        self.sync = ExactSync(parts, self.on_tick)
+        self.create_subscription(cv.Odometry, "/nav/odom", lambda m: self._add("nav", m), q)
+        self.create_subscription(JointState, "/wheel/encoder", lambda m: self._add("encoder", m), q)
+        if self.use_setpoint:
+            self.create_subscription(
+                MultiDOFJointTrajectory, "/guidance/setpoint", lambda m: self._add("setpoint", m), q
+            )
+        if self.use_status:
+            self.create_subscription(DiagnosticArray, "/nav/status", lambda m: self._add("status", m), q)
+        self.last_ns = -1
+
+    def _add(self, part: str, msg) -> None:
+        self.sync.add(part, cv.stamp_ns(msg.header.stamp), msg)
+
+    def on_tick(self, t_ns: int, parts: dict) -> None:
+        if t_ns <= self.last_ns:
+            return  # a transient-local replay of a tick already answered
+        self.last_ns = t_ns
+        _, p, v, q, w = cv.odom_arrays(parts["nav"])
+        degraded = False
+        if "status" in parts:
+            degraded = any(msg == "degraded" for _t, _n, msg, _v in cv.event_fields(parts["status"]))
+        nav = NavInput(t_ns * 1e-9, p, v, q, w, cv.encoder_speed(parts["encoder"]), degraded)
+        sp: Setpoint | None = DEFAULT_SETPOINT
+        if "setpoint" in parts:
+            _t, mode, q_nd, w_d, v_n, a_n, li = cv.setpoint_fields(parts["setpoint"])
+            sp = None if mode is None else Setpoint(mode, q_nd, w_d, v_n, a_n, li)
+        cmd = self.loop.step(nav, sp)
+        self.cmd_pub.publish(cv.cmd_msg(t_ns, cmd.moment_b_nm))
+        self.status_pub.publish(cv.control_status_msg(t_ns, cmd.law, cmd.status, cmd.compute_s, cmd.counters))
+
+
+def _main(family: str, args=None) -> None:
+    spin_node(lambda: ControlNode(family), NAME, args)
+
+
+def main_lqr(args=None) -> None:
+    _main("lqr", args)
+
+
+def main_pid(args=None) -> None:
+    _main("pid", args)
+
+
+def main_mpc(args=None) -> None:
+    _main("mpc", args)
+
+
+def main_nmpc(args=None) -> None:
+    _main("nmpc", args)
+
+
+def main_plugin(args=None) -> None:
+    _main("plugin", args)
