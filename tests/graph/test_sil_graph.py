@@ -88,7 +88,10 @@ def test_lockstep_is_deterministic_with_a_slow_node_and_matches_in_process(tmp_p
     a, b = _raw(Path(s1["bag"]), "/truth/odom"), _raw(Path(s2["bag"]), "/truth/odom")
     assert len(a) == len(b) == round(4.0 / 0.02) + 1
     assert a == b  # byte-identical payloads
-    assert s2["wall_time_s"] > s1["wall_time_s"]  # the slow node really was slower (sanity, not a timing bound)
+    # the slow node really was slow: 200 lockstep ticks each waiting >= 10 ms of sleep give a sim loop of at
+    # least 2 s whatever the machine (a one-sided bound the sleep guarantees; comparing the two runs' wall
+    # times instead failed on a loaded machine)
+    assert s2["sim_loop_wall_time_s"] >= 0.01 * (round(4.0 / 0.02))
     # and the in-process runner, calling the same cores in the same order, gives the same truth
     prep = sil.prepare(sil.SilOptions(seed=7, overrides=SHORT))
     res = run_in_process(prep.vehicle, 7, OpenLoopCommander(from_flat(OpenLoopConfig, SWEEP)))
