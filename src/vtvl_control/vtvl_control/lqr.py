@@ -24,7 +24,6 @@ held when the loop saturates the command (conditional integration: anti-windup).
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
@@ -121,9 +120,23 @@ def design_gain(
     return Gain(np.asarray(K), n, np.asarray(sd.A), np.asarray(sd.B), np.asarray(L))
 
 
-@functools.lru_cache(maxsize=16)
-def _schedule(design_key, cfg: LqrConfig, variant: LqrVariant, design: VehicleDesign):
-    """Gains on the (thrust, qbar, q_i, q_j) grid (cached per process: campaigns build each once)."""
+_SCHEDULES: dict = {}
+_SCHEDULES_MAX = 16
+
+
+def _schedule(cfg: LqrConfig, variant: LqrVariant, design: VehicleDesign):
+    """Gains on the (thrust, qbar, q_i, q_j) grid, cached per process by the vehicle configuration (with
+    its motor files and their contents' identity), so a campaign builds each grid once per worker."""
+    key = (design.vehicle, design.ascent.total_impulse_ns, design.ascent.burn_time_s, cfg, variant)
+    hit = _SCHEDULES.get(key)
+    if hit is None:
+        if len(_SCHEDULES) >= _SCHEDULES_MAX:
+            _SCHEDULES.pop(next(iter(_SCHEDULES)))
+        hit = _SCHEDULES[key] = _build_schedule(cfg, variant, design)
+    return hit
+
+
+def _build_schedule(cfg: LqrConfig, variant: LqrVariant, design: VehicleDesign):
     mean = design.mean_point()
     delays = delays_of(design.vehicle)
     t_lo, t_hi = design.thrust_range_n()
@@ -200,13 +213,12 @@ class LqrLaw:
         self.n_plant = self.gain.n_plant
         self._interp = None
         if variant.scheduled:
-            self._interp, self.grid, _ = _schedule(id(design), cfg, variant, design)
-        self.history = np.zeros(self.gain.K.shape[1] - self.n_plant)  # command history or Padé estimates
+            self._interp, self.grid, _ = _schedule(cfg, variant, design)
         self.reset()
 
     def reset(self) -> None:
         self.integral = np.zeros(3)
-        self.history = np.zeros(self.gain.K.shape[1] - self.n_plant)
+        self.history = np.zeros(self.gain.K.shape[1] - self.n_plant)  # command history or Padé estimates
         self._last_e = np.zeros(3)
         self._integrated = False
         self._z_pred: np.ndarray | None = None
