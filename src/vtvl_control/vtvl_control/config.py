@@ -38,15 +38,15 @@ class LqrConfig:
 
 @dataclass(frozen=True)
 class PidConfig:
-    """PID family (§7.2): per axis, tuned on the delayed design model for the margins below."""
+    """PID family (§7.2): per axis, tuned on the delayed design model for the most robust margins."""
 
-    phase_margin_deg: float = spec(40.0, "deg", 10.0, 80.0, "phase margin the tuning must keep")
-    gain_margin_db: float = spec(6.0, "dB", 1.0, 30.0, "gain margin the tuning must keep")
+    phase_margin_deg: float = spec(20.0, "deg", 5.0, 80.0, "phase margin the tuning must keep (docs/control.md)")
+    gain_margin_db: float = spec(2.0, "dB", 0.5, 30.0, "gain margin, up and down, the tuning must keep")
     derivative: str = spec(
         "rate", "", doc="D term: measured body rate, or filtered derivative of the error", choices=("rate", "filtered")
     )
     derivative_filter_hz: float = spec(15.0, "Hz", 0.5, 200.0, "corner of the filtered derivative")
-    integral_ratio: float = spec(0.2, "-", 0.0, 1.0, "integral zero as a fraction of the crossover frequency")
+    integral_ratio: float = spec(0.1, "-", 0.0, 1.0, "integral zero as a fraction of the crossover frequency")
     roll_rate_gain: float = spec(0.01, "N*m*s/rad", 0.0, 10.0, "wheel torque per rad/s of roll rate")
 
 
@@ -54,10 +54,17 @@ class PidConfig:
 class MpcConfig:
     """Linear MPC (§7.4), a QP built once and updated in place."""
 
-    horizon: int = spec(25, "-", 2, 200, "prediction horizon, ticks")
-    max_iter: int = spec(200, "-", 1, 100000, "solver iteration budget per tick (lockstep: fixed, machine independent)")
+    horizon: int = spec(15, "-", 2, 200, "prediction horizon, ticks (with the LQR terminal cost; docs/control.md)")
+    max_iter: int = spec(2000, "-", 1, 100000, "OSQP iteration budget per tick (lockstep: fixed, machine independent)")
     tilt_soft_limit_rad: float = spec(0.15, "rad", 0.0, 3.2, "soft bound on the predicted tilt (slack penalised)")
     slack_weight: float = spec(1e4, "-", 0.0, 1e9, "weight of the soft-constraint slack")
+    solver: str = spec(
+        "daqp",
+        "",
+        doc="QP solver: DAQP (dense active set, through CasADi's conic interface) or OSQP (first order); "
+        "docs/control.md",
+        choices=("daqp", "osqp"),
+    )
 
 
 @dataclass(frozen=True)
@@ -65,7 +72,7 @@ class NmpcConfig:
     """Nonlinear MPC (§7.4) on the Third and Fifth Models plus the aerodynamic moment (CasADi)."""
 
     horizon: int = spec(15, "-", 2, 100, "prediction horizon, ticks")
-    max_iter: int = spec(1, "-", 1, 1000, "SQP iterations per tick (1 = real-time iteration)")
+    max_iter: int = spec(3, "-", 1, 1000, "SQP iterations per tick (1 = real-time iteration; docs/control.md: 3)")
     solver: str = spec("sqp_rti", "", doc="NLP method", choices=("sqp_rti", "ipopt"))
 
 

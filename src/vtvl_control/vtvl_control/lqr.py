@@ -78,9 +78,12 @@ class Gain:
 
     K: np.ndarray
     n_plant: int
-    Ad: np.ndarray | None = None  # observer model (Padé-augmented, ZOH at Tc)
+    Ad: np.ndarray | None = None  # observer model (Padé-augmented, ZOH at Tc); discrete model otherwise
     Bd: np.ndarray | None = None
     L: np.ndarray | None = None
+    S: np.ndarray | None = None  # Riccati solution (MPC terminal cost)
+    Q: np.ndarray | None = None  # the design's weights on the full feedback vector
+    R: np.ndarray | None = None
 
 
 def design_gain(
@@ -99,14 +102,15 @@ def design_gain(
     if not variant.delay:
         if variant.discrete:
             sd = ct.sample_system(sys, tick_s, "zoh")
-            K, _S, _E = ct.dlqr(sd.A, sd.B, Q, R)
-        else:
-            K, _S, _E = ct.lqr(sys.A, sys.B, Q, R)
+            K, S, _E = ct.dlqr(sd.A, sd.B, Q, R)
+            return Gain(np.asarray(K), n, np.asarray(sd.A), np.asarray(sd.B), None, np.asarray(S), Q, R)
+        K, _S, _E = ct.lqr(sys.A, sys.B, Q, R)
         return Gain(np.asarray(K), n)
     if variant.discrete:
         dd = discretize_delayed(sys, tick_s, delays.discrete_ticks)
-        K, _S, _E = ct.dlqr(dd.Ad, dd.Bd, _pad(Q, dd.Ad.shape[0]), R)
-        return Gain(np.asarray(K), n)
+        Qz = _pad(Q, dd.Ad.shape[0])
+        K, S, _E = ct.dlqr(dd.Ad, dd.Bd, Qz, R)
+        return Gain(np.asarray(K), n, dd.Ad, dd.Bd, None, np.asarray(S), Qz, R)
     aug = pade_augment(sys, delays.continuous_s)
     na = aug.nstates
     K, _S, _E = ct.lqr(aug.A, aug.B, _pad(Q, na), R)
@@ -240,6 +244,11 @@ class LqrLaw:
         return self._interp(pt)[0]
 
     def step(self, nav: NavInput, sp: Setpoint, ctx: Context) -> np.ndarray:
+        z = self.feedback_vector(nav, sp, ctx)
+        return -(self._gain_now(nav, sp, ctx) @ z)
+
+    def feedback_vector(self, nav: NavInput, sp: Setpoint, ctx: Context) -> np.ndarray:
+        """The state ``z`` the gain multiplies (advances the error integral: once per tick)."""
         e = self._error(nav, sp)
         v_err = np.asarray(nav.v_n[:2], dtype=float) - np.asarray(sp.v_n[:2], dtype=float)
         if self.variant.velocity:  # Second Model: the x, y integral states integrate the velocity error
@@ -257,9 +266,7 @@ class LqrLaw:
         if self.variant.velocity:
             x = np.concatenate([x, v_err])
         self._x_plant = x
-        K = self._gain_now(nav, sp, ctx)
-        z = np.concatenate([x, self.history])
-        return -(K @ z)
+        return np.concatenate([x, self.history])
 
     def applied(self, u: np.ndarray, ctx: Context, saturated: bool) -> None:
         if saturated and self._integrated:  # conditional integration: hold the integral while saturated

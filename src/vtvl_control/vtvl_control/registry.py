@@ -18,6 +18,9 @@ from .design import VehicleDesign
 from .interface import Context, ControlLaw, NavInput, Setpoint
 from .loop import ControlLoop
 from .lqr import LqrLaw, LqrVariant
+from .mpc import MpcLaw
+from .nmpc import NmpcLaw
+from .pid import PidLaw
 
 __all__ = ["CONTROLLERS", "FAMILIES", "PAPER_NAMES", "make_law", "make_loop", "family_of", "ZeroLaw"]
 
@@ -42,6 +45,10 @@ def _lqr(discrete: bool, delay: bool, scheduled: bool, velocity: bool = False):
     return lambda name, design, cfg: LqrLaw(design, cfg.lqr, v, name)
 
 
+def _pid(discrete: bool):
+    return lambda name, design, cfg: PidLaw(design, cfg.pid, discrete, name, cfg.lqr.error_term)
+
+
 #: name -> (family, factory(name, design, cfg), the paper's column title)
 _REGISTRY: dict[str, tuple[str, Callable, str]] = {
     "none": ("none", lambda name, design, cfg: ZeroLaw(), "No Control"),
@@ -53,6 +60,15 @@ _REGISTRY: dict[str, tuple[str, Callable, str]] = {
     "lqr_d_td_gs": ("lqr", _lqr(True, True, True), "Discrete time delay approximating gain scheduled LQR"),
     "lqr_c_td": ("lqr", _lqr(False, True, False), "Continuous time delay approximating LQR"),
     "lqr_c_td_gs": ("lqr", _lqr(False, True, True), "Continuous time delay approximating gain scheduled LQR"),
+    "pid_c_td": ("pid", _pid(False), "Continuous time delay approximating PID"),
+    "pid_d_td": ("pid", _pid(True), "Discrete time delay approximating PID"),
+    "mpc_d": ("mpc", lambda name, design, cfg: MpcLaw(design, cfg.mpc, cfg.lqr, False, name), "Discrete MPC"),
+    "mpc_d_td": (
+        "mpc",
+        lambda name, design, cfg: MpcLaw(design, cfg.mpc, cfg.lqr, True, name),
+        "Discrete time delay approximating MPC",
+    ),
+    "nmpc": ("nmpc", lambda name, design, cfg: NmpcLaw(design, cfg.nmpc, cfg.lqr, name), "Nonlinear MPC"),
     "vlqr_c": ("lqr", _lqr(False, False, False, True), "Continuous LQR (velocity)"),
     "vlqr_d": ("lqr", _lqr(True, False, False, True), "Discrete LQR (velocity)"),
     "vlqr_d_gs": ("lqr", _lqr(True, False, True, True), "Discrete gain scheduled LQR (velocity)"),

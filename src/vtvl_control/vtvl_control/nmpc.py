@@ -1,0 +1,231 @@
+"""Nonlinear MPC (paper §7.4; ROS-free) on the Third Model (full quaternion kinematics and rigid-body
+dynamics) with the Fifth actuator model (the exact gimbal delay and its saturation) plus the aerodynamic
+moment, with CasADi — the controller the paper could not make work.
+
+Prediction (one RK4 step per tick, ``N`` ticks): state ``x = [q_nb (4), ω (3)]``;
+
+    q̇ = ½ q ⊗ (0, ω)
+    ω̇ = I⁻¹ (τ − ω × (I ω + (0, 0, J Ω)))
+    τ = (u_x, u_y, u_z)_applied + M_alpha (v̂_b,y, −v̂_b,x, 0) + M_q (ω_x, ω_y, 0)
+
+with ``v̂_b = R_bn (0, 0, 1)`` the direction of the relative wind in body axes for a vertical flight
+(``M_alpha sin α`` about the axis perpendicular to the airflow: the linear design model's aerodynamic
+moment generalised to large tilts) and ``I = diag(I_t, I_t, I_a − J)``. The gimbal command of tick k acts
+over tick k+3 (eq. 21): the first three predicted ticks apply the commands already sent (parameters), the
+decisions ``u_0 … u_{N−4}`` act from the fourth on, and ``u_0`` is sent. Eq. 22's saturation is an exact
+constraint ``u_x² + u_y² ≤ a_k²`` with ``a_k`` the authority predicted for each tick from the thrust curve;
+``|u_z|`` is bounded by the wheel's torque limit.
+
+Cost: ``Σ eᵀ Q_e e + ω̃ᵀ Q_ω ω̃ + uᵀ R u`` over the horizon plus the LQR's Riccati cost on ``[e, ω]`` at the end,
+``e`` the vector part of the (shortest) error quaternion ``q_nd* ⊗ q`` (roll left out with the
+``roll_free`` weights: the roll error weight is the LQR's), ``Q``, ``R`` the discrete LQR's (Bryson).
+
+Solver: multiple shooting, CasADi's ``sqpmethod`` with the ``qrqp`` active-set QP and an exact Hessian
+(regularised), run to ``nmpc.max_iter`` SQP iterations per tick from the shifted previous solution —
+with 1 iteration this is the real-time iteration (SQP-RTI). ``nmpc.solver = ipopt`` solves to
+convergence instead (for comparison; not real-time). Lockstep determinism: the iteration budget is fixed
+and nothing depends on wall time; a failed solve raises and the loop applies the fallback LQR.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from vtvl_common.quaternion import IDENTITY
+
+from .config import LqrConfig, NmpcConfig
+from .design import VehicleDesign
+from .interface import Context, NavInput, Setpoint
+from .lqr import LqrVariant, design_gain
+from .models import delays_of
+
+__all__ = ["NmpcLaw"]
+
+_NX = 7
+
+
+def _qmul(p, q):
+    pw, px, py, pz = p[0], p[1], p[2], p[3]
+    qw, qx, qy, qz = q[0], q[1], q[2], q[3]
+    return ca.vertcat(
+        pw * qw - px * qx - py * qy - pz * qz,
+        pw * qx + px * qw + py * qz - pz * qy,
+        pw * qy - px * qz + py * qw + pz * qx,
+        pw * qz + px * qy - py * qx + pz * qw,
+    )
+
+
+class NmpcLaw:
+    """CasADi NMPC (see the module docstring)."""
+
+    def __init__(self, design: VehicleDesign, cfg: NmpcConfig, lqr_cfg: LqrConfig, name: str = "nmpc"):
+        self.name = name
+        self.cfg = cfg
+        self.design = design
+        self.tick_s = design.tick_s
+        d = delays_of(design.vehicle)
+        self.delay = round(d.discrete_ticks[0])
+        if abs(d.discrete_ticks[0] - self.delay) > 1e-9:
+            raise ValueError("nmpc needs a gimbal delay of a whole number of ticks")
+        if cfg.horizon <= self.delay + 1:
+            raise ValueError(f"nmpc.horizon must exceed the gimbal delay ({self.delay} ticks) + 1")
+        mean = design.mean_point()
+        # weights and terminal cost: the discrete LQR (no delay states) on [∫e, e, ω]; the NMPC uses [e, ω]
+        g = design_gain(mean, lqr_cfg, LqrVariant(discrete=True, delay=False), d, self.tick_s, mean.authority_nm)
+        self.Qe = np.diag(g.Q)[3:6]
+        self.Qw = np.diag(g.Q)[6:9]
+        self.Rd = np.diag(g.R)
+        self.S = g.S[3:9, 3:9]
+        self.wheel_max = design.vehicle.wheel.max_torque_nm
+        tick = self.tick_s
+        n_burn = math.ceil(design.ascent.burn_time_s / tick) + 1
+        self._auth_table = np.array([design.point((k + 0.5) * tick).authority_nm for k in range(n_burn)] + [0.0])
+        self._build()
+        self.solve_stats: list[dict] = []
+        self.reset()
+
+    # -- the NLP, built once --------------------------------------------------------------------------
+    def _build(self) -> None:
+        N, D, dt = self.cfg.horizon, self.delay, self.tick_s
+        nu = N - D  # decisions u_0 .. u_{N-D-1}
+        x = ca.SX.sym("x", _NX)
+        u = ca.SX.sym("u", 3)
+        par = ca.SX.sym("par", 6)  # I_t, I_r, M_alpha, M_q, J*Omega, (unused)
+        q, w = x[:4], x[4:]
+        It, Ir, ma, mq, h = par[0], par[1], par[2], par[3], par[4]
+        # relative wind direction in body axes for a vertical flight: R^T e_z (third row of R)
+        qw_, qx, qy, qz = q[0], q[1], q[2], q[3]
+        vbx = 2 * (qx * qz - qw_ * qy)
+        vby = 2 * (qy * qz + qw_ * qx)
+        tau = ca.vertcat(u[0] + ma * vby + mq * w[0], u[1] - ma * vbx + mq * w[1], u[2])
+        hvec = ca.vertcat(It * w[0], It * w[1], Ir * w[2] + h)
+        wdot = (tau - ca.cross(w, hvec)) / ca.vertcat(It, It, Ir)
+        qdot = 0.5 * _qmul(q, ca.vertcat(0, w))
+        f = ca.Function("f", [x, u, par], [ca.vertcat(qdot, wdot)])
+        k1 = f(x, u, par)
+        k2 = f(x + dt / 2 * k1, u, par)
+        k3 = f(x + dt / 2 * k2, u, par)
+        k4 = f(x + dt * k3, u, par)
+        xn = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        xn = ca.vertcat(xn[:4] / ca.norm_2(xn[:4]), xn[4:])
+        F = ca.Function("F", [x, u, par], [xn])
+
+        X = ca.SX.sym("X", _NX, N + 1)
+        U = ca.SX.sym("U", 3, nu)
+        x0 = ca.SX.sym("x0", _NX)
+        ucom = ca.SX.sym("ucom", 3, D)  # committed commands acting over the first D ticks
+        qd = ca.SX.sym("qd", 4)  # desired attitude
+        wd = ca.SX.sym("wd", 3)
+        auth = ca.SX.sym("auth", nu)  # authority over the ticks where each decision acts
+        p_model = ca.SX.sym("pm", 6)
+        qd_conj = ca.vertcat(qd[0], -qd[1], -qd[2], -qd[3])
+
+        def err(xk):
+            qe = _qmul(qd_conj, xk[:4])
+            return qe[1:] * ca.sign(qe[0] + 1e-12)  # shortest rotation (eq. 103)
+
+        J = 0
+        g = [X[:, 0] - x0]
+        lbg = [0.0] * _NX
+        ubg = [0.0] * _NX
+        for k in range(N):
+            uk = ucom[:, k] if k < D else U[:, k - D]
+            g.append(X[:, k + 1] - F(X[:, k], uk, p_model))
+            lbg += [0.0] * _NX
+            ubg += [0.0] * _NX
+            e = err(X[:, k + 1])
+            wt = X[4:, k + 1] - wd
+            if k < N - 1:
+                J += ca.sum1(self.Qe * e**2) + ca.sum1(self.Qw * wt**2)
+        for j in range(nu):
+            J += ca.sum1(self.Rd * U[:, j] ** 2)
+            g.append(U[0, j] ** 2 + U[1, j] ** 2 - auth[j] ** 2)
+            lbg.append(-ca.inf)
+            ubg.append(0.0)
+        zN = ca.vertcat(err(X[:, N]), X[4:, N] - wd)
+        J += ca.mtimes([zN.T, self.S, zN])
+        w_all = ca.vertcat(ca.vec(X), ca.vec(U))
+        p_all = ca.vertcat(x0, ca.vec(ucom), qd, wd, auth, p_model)
+        nlp = {"x": w_all, "p": p_all, "f": J, "g": ca.vertcat(*g)}
+        if self.cfg.solver == "ipopt":
+            opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": 100, "ipopt.sb": "yes"}
+            self.solver = ca.nlpsol("nmpc", "ipopt", nlp, opts)
+        else:
+            opts = {
+                "qpsol": "qrqp",
+                "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+                "max_iter": self.cfg.max_iter,
+                "print_header": False,
+                "print_iteration": False,
+                "print_status": False,
+                "print_time": False,
+                "convexify_strategy": "regularize",
+                "convexify_margin": 1e-6,
+                "error_on_fail": False,
+                "tol_du": 1e-6,
+                "tol_pr": 1e-6,
+            }
+            self.solver = ca.nlpsol("nmpc", "sqpmethod", nlp, opts)
+        self._lbg = np.array(lbg)
+        self._ubg = np.array(ubg)
+        self._N, self._nu = N, nu
+        u_lo = np.tile([-ca.inf, -ca.inf, -self.wheel_max], nu)
+        u_hi = np.tile([ca.inf, ca.inf, self.wheel_max], nu)
+        self._lbx = np.concatenate([np.full(_NX * (N + 1), -ca.inf), u_lo])
+        self._ubx = np.concatenate([np.full(_NX * (N + 1), ca.inf), u_hi])
+
+    def reset(self) -> None:
+        self.committed = np.zeros((3, self.delay))  # oldest first: acting over ticks k, k+1, ..., k+D-1
+        self._w0: np.ndarray | None = None
+        self._lam_g: np.ndarray | None = None
+
+    def step(self, nav: NavInput, sp: Setpoint, ctx: Context) -> np.ndarray:
+        N, nu, D = self._N, self._nu, self.delay
+        q0 = np.asarray(nav.q_nb, dtype=float)
+        x0 = np.concatenate([q0, np.asarray(nav.omega_b, dtype=float)])
+        dp = ctx.dp
+        pm = [
+            dp.inertia_t_kg_m2,
+            dp.roll_inertia_kg_m2,
+            dp.m_alpha_nm_rad,
+            dp.m_q_nm_s_rad,
+            dp.wheel_inertia_kg_m2 * dp.wheel_speed_rad_s,
+            0.0,
+        ]
+        k0 = round(ctx.t_ascent_s / self.tick_s) + D
+        idx = np.arange(k0, k0 + nu)
+        inside = (idx >= 0) & (idx < self._auth_table.size)
+        auth = np.where(inside, self._auth_table[np.clip(idx, 0, self._auth_table.size - 1)], 0.0)
+        if ctx.t_landing_s >= 0:
+            dt_j = [(D + j + 0.5) * self.tick_s for j in range(nu)]
+            auth = np.array([self.design.point(ctx.t_ascent_s + s, ctx.t_landing_s + s).authority_nm for s in dt_j])
+        q_nd = np.asarray(sp.q_nd if sp.mode == "attitude" else IDENTITY, dtype=float)
+        p = np.concatenate([x0, self.committed.T.ravel(), q_nd, np.asarray(sp.omega_d, dtype=float), auth, pm])
+        if self._w0 is None:
+            w0 = np.concatenate([np.tile(x0, N + 1), np.zeros(3 * nu)])
+        else:  # shift the previous solution by one tick
+            X = self._w0[: _NX * (N + 1)].reshape(N + 1, _NX)
+            Uo = self._w0[_NX * (N + 1) :].reshape(nu, 3)
+            X = np.vstack([X[1:], X[-1:]])
+            X[0] = x0
+            Uo = np.vstack([Uo[1:], Uo[-1:]])
+            w0 = np.concatenate([X.ravel(), Uo.ravel()])
+        args = {"x0": w0, "p": p, "lbx": self._lbx, "ubx": self._ubx, "lbg": self._lbg, "ubg": self._ubg}
+        if self._lam_g is not None:
+            args["lam_g0"] = self._lam_g
+        sol = self.solver(**args)
+        stats = self.solver.stats()
+        self.solve_stats.append({"iter": stats.get("iter_count", 0), "status": stats.get("return_status", "")})
+        w = np.asarray(sol["x"]).ravel()
+        if not np.all(np.isfinite(w)):
+            raise RuntimeError(f"nmpc: non-finite solution ({stats.get('return_status')})")
+        self._w0 = w
+        self._lam_g = np.asarray(sol["lam_g"]).ravel()
+        u0 = w[_NX * (N + 1) : _NX * (N + 1) + 3]
+        return np.asarray(u0, dtype=float)
+
+    def applied(self, u: np.ndarray, ctx: Context, saturated: bool) -> None:
+        self.committed = np.hstack([self.committed[:, 1:], np.asarray(u, dtype=float).reshape(3, 1)])

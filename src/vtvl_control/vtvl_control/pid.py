@@ -1,0 +1,185 @@
+"""PID family (paper §7.2; ROS-free): continuous or discrete, time-delay approximating (tuned on the delayed
+design model), with anti-windup and rate feedback or a filtered derivative.
+
+Per tilt axis (x, y) on the attitude error ``e`` (the error term of :mod:`vtvl_control.errors`)::
+
+    u = −(K_p e + K_i ∫e + K_d d),   d = ω (rate feedback)  or  d = 2 ė filtered (derivative of the error)
+
+(``ė = ω/2`` at small errors, so both D terms have the same scale). Roll: ``u_z = −k_r ω_z`` (the wheel
+holds the roll rate). The integral runs only while the gimbal has authority and is held while the loop
+saturates the command (conditional integration: anti-windup).
+
+**Tuning** (no hand-picked gains): on the single-axis design model at the paper's mean operating point
+(the same one as the plain LQR: mean thrust and inertia, mean dynamic pressure, so the aerodynamic moment
+derivative is in), with the actuator delay — a Padé approximation for the continuous variant, the exact
+3-tick delay for the discrete one — a grid over ``(K_p, K_d)`` with ``K_i`` placing the integral zero at
+``pid.integral_ratio`` of the PD zero ``K_p/K_d`` is searched for the *most robust* loop (broken at the
+plant input): closed-loop stable, maximising the worst of phase margin / 45° (python-control
+``stability_margins``), gain-increase margin / 6 dB and gain-reduction margin / 6 dB (the vehicle is
+open-loop unstable, so the loop is stable in a gain *interval* and both ends count; each is found by
+bisection on the closed-loop eigenvalues). The tuning fails (ValueError, a configuration error) unless
+the result keeps ``pid.phase_margin_deg`` and ``pid.gain_margin_db``. With the 60 ms gimbal delay and
+the airframe's aerodynamic instability no PID reaches the classical 45° / 6 dB: the defaults accept 20° /
+2 dB and docs/control.md reports what the tuning found. The filtered derivative is tuned as rate feedback; its filter
+(``pid.derivative_filter_hz``) adds lag the tuning does not see (docs/control.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+
+from vtvl_common.quaternion import IDENTITY
+
+from .config import PidConfig
+from .design import DesignPoint, VehicleDesign
+from .errors import error_vector
+from .interface import Context, NavInput, Setpoint
+from .models import ATT, attitude_model, delays_of, discretize_delayed, pade_augment
+
+__all__ = ["PidGains", "tune_pid", "PidLaw", "axis_model", "loop_margins"]
+
+_AXIS = [ATT.IE.start, ATT.E.start, ATT.W.start]  # x-axis states ∫e_x, e_x, ω_x
+
+
+@dataclass(frozen=True)
+class PidGains:
+    """Per tilt axis; ``margins`` = (gain margin up, gain margin down, phase margin deg, crossover rad/s,
+    delay margin s) of the tuned loop."""
+
+    kp: float
+    ki: float
+    kd: float
+    margins: tuple[float, float, float, float, float]
+
+
+def axis_model(dp: DesignPoint, delay_s: float | None, delay_ticks: float | None, tick_s: float):
+    """The x-axis Third Model (states ∫e, e, ω; input u_x) with its delay: Padé (``delay_s``) continuous,
+    or exact (``delay_ticks``) discrete. Returns ``(A, B, n_plant, dt)`` (dt 0 for continuous)."""
+    full = attitude_model(dp)
+    sys = ct.ss(full.A[np.ix_(_AXIS, _AXIS)], full.B[np.ix_(_AXIS, [0])], np.eye(3), np.zeros((3, 1)))
+    if delay_ticks is not None:
+        dd = discretize_delayed(sys, tick_s, [delay_ticks])
+        return dd.Ad, dd.Bd, 3, tick_s
+    aug = pade_augment(sys, [delay_s or 0.0])
+    return np.asarray(aug.A), np.asarray(aug.B), 3, 0.0
+
+
+def _stable(A: np.ndarray, dt: float) -> bool:
+    ev = np.linalg.eigvals(A)
+    return bool(np.all(np.abs(ev) < 1.0 - 1e-9)) if dt else bool(np.all(ev.real < -1e-9))
+
+
+def loop_margins(A, B, K: np.ndarray, dt: float, gm_db: float):
+    """Closed-loop stability and margins of ``u = −K x_plant`` (loop broken at the input). Returns
+    ``(stable, gm_ok, pm_deg, wc_rad_s)``."""
+    n = A.shape[0]
+    Kf = np.zeros((1, n))
+    Kf[0, : K.size] = K
+    if not _stable(A - B @ Kf, dt):
+        return False, False, 0.0, 0.0
+    g = 10 ** (gm_db / 20.0)
+    gm_ok = _stable(A - g * B @ Kf, dt) and _stable(A - B @ Kf / g, dt)
+    loop = ct.ss(A, B, Kf, np.zeros((1, 1)), dt) if dt else ct.ss(A, B, Kf, np.zeros((1, 1)))
+    _gm, pm, _sm, _wpc, wc, _wms = ct.stability_margins(loop)
+    pm = float(pm) if np.isfinite(pm) else 0.0
+    wc = float(wc) if np.isfinite(wc) else 0.0
+    return True, gm_ok, pm, wc
+
+
+def tune_pid(dp: DesignPoint, cfg: PidConfig, discrete: bool, vehicle_delays, tick_s: float) -> PidGains:
+    """The margin-constrained, fastest PID of the module docstring."""
+    if discrete:
+        A, B, _n, dt = axis_model(dp, None, vehicle_delays.discrete_ticks[0], tick_s)
+    else:
+        A, B, _n, dt = axis_model(dp, vehicle_delays.continuous_s[0], None, tick_s)
+    inertia = dp.inertia_t_kg_m2
+    best = None
+    # K_p and K_d spanning the plant: around the moment per unit error that balances the aero moment
+    kp0 = max(2.0 * dp.m_alpha_nm_rad, 2.0 * inertia * 4.0)
+    for kp in kp0 * np.logspace(-0.3, 1.3, 32):
+        for kd in inertia * np.logspace(-0.5, 1.5, 32):
+            ki = cfg.integral_ratio * kp * kp / kd
+            K = np.array([ki, kp, kd])
+            ok, _gm_ok, pm, wc = loop_margins(A, B, K, dt, cfg.gain_margin_db)
+            if not ok:
+                continue
+            g_up, g_dn = _gain_limit(A, B, K, dt, up=True), _gain_limit(A, B, K, dt, up=False)
+            # the most robust PID: the worst of the three margins, each against a classical target
+            score = min(pm / 45.0, g_up / 6.0, g_dn / 6.0)
+            if best is None or score > best[0]:
+                best = (score, kp, ki, kd, pm, wc, g_up, g_dn)
+    if best is None or best[4] < cfg.phase_margin_deg or min(best[6], best[7]) < cfg.gain_margin_db:
+        found = "none stable" if best is None else f"best PM {best[4]:.1f} deg, GM +{best[6]:.1f}/-{best[7]:.1f} dB"
+        raise ValueError(
+            f"no PID meets PM >= {cfg.phase_margin_deg} deg and GM >= {cfg.gain_margin_db} dB on this vehicle's "
+            f"delayed design model ({found}); relax pid.phase_margin_deg / pid.gain_margin_db"
+        )
+    _score, kp, ki, kd, pm, wc, g_up, g_dn = best
+    return PidGains(kp, ki, kd, (g_up, g_dn, pm, wc, math.radians(pm) / wc if wc > 0 else 0.0))
+
+
+def _gain_limit(A, B, K, dt, up: bool) -> float:
+    """The largest gain factor (up) or the largest reduction (down, as a factor > 1) that keeps the loop
+    stable, dB (bisection on the closed-loop eigenvalues)."""
+    n = A.shape[0]
+    Kf = np.zeros((1, n))
+    Kf[0, : K.size] = K
+    lo, hi = 0.0, 40.0  # dB
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        g = 10 ** ((mid if up else -mid) / 20.0)
+        if _stable(A - g * B @ Kf, dt):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+class PidLaw:
+    """Per-axis PID with rate feedback (or a filtered derivative), conditional integration, roll-rate wheel."""
+
+    def __init__(
+        self, design: VehicleDesign, cfg: PidConfig, discrete: bool, name: str = "pid", error_term="roll_free"
+    ):
+        self.name = name
+        self.cfg = cfg
+        self.discrete = discrete
+        self.error_term = error_term
+        self.tick_s = design.tick_s
+        self.gains = tune_pid(design.mean_point(), cfg, discrete, delays_of(design.vehicle), design.tick_s)
+        n = 2.0 * math.pi * cfg.derivative_filter_hz
+        self._alpha = math.exp(-n * self.tick_s)  # first-order filter of the error derivative
+        self.reset()
+
+    def reset(self) -> None:
+        self.integral = np.zeros(2)
+        self._e_prev: np.ndarray | None = None
+        self._d_filt = np.zeros(2)
+        self._integrated = False
+        self._last_e = np.zeros(2)
+
+    def step(self, nav: NavInput, sp: Setpoint, ctx: Context) -> np.ndarray:
+        e = error_vector(nav.q_nb, sp.q_nd if sp.mode == "attitude" else IDENTITY, self.error_term)[:2]
+        w = np.asarray(nav.omega_b, dtype=float) - np.asarray(sp.omega_d, dtype=float)
+        if self.cfg.derivative == "rate":
+            d = w[:2]
+        else:
+            raw = np.zeros(2) if self._e_prev is None else 2.0 * (e - self._e_prev) / self.tick_s
+            self._d_filt = self._alpha * self._d_filt + (1.0 - self._alpha) * raw
+            d = self._d_filt
+        self._e_prev = e
+        self._integrated = ctx.powered
+        self._last_e = e
+        if ctx.powered:
+            self.integral = self.integral + e * self.tick_s
+        g = self.gains
+        u_xy = -(g.kp * e + g.ki * self.integral + g.kd * d)
+        return np.array([u_xy[0], u_xy[1], -self.cfg.roll_rate_gain * w[2]])
+
+    def applied(self, u: np.ndarray, ctx: Context, saturated: bool) -> None:
+        if saturated and self._integrated:
+            self.integral = self.integral - self._last_e * self.tick_s
