@@ -15,7 +15,7 @@ import _venv
 
 _venv.ensure()
 
-from vtvl_bringup import bench  # noqa: E402
+from vtvl_bringup.report import bench  # noqa: E402
 
 
 def main() -> int:

@@ -20,7 +20,7 @@ import _venv
 
 _venv.ensure()
 
-from vtvl_bringup import nav_eval  # noqa: E402
+from vtvl_bringup.campaign import nav_eval  # noqa: E402
 from vtvl_common.params import ConfigError  # noqa: E402
 
 

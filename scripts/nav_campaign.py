@@ -26,7 +26,7 @@ _venv.ensure()
 
 import yaml  # noqa: E402
 
-from vtvl_bringup import campaign  # noqa: E402
+from vtvl_bringup.campaign import nav as campaign  # noqa: E402
 
 
 def _kv(text: str):

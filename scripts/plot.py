@@ -15,7 +15,7 @@ import _venv
 
 _venv.ensure()
 
-from vtvl_bringup.plot import plot_bag  # noqa: E402
+from vtvl_bringup.report.plot import plot_bag  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -5,7 +5,7 @@
 
 Per controller: RUNS in-process flights (seeds 0..RUNS-1; wind 0-2 m/s from a random direction drawn from
 the seed, turbulence 0.2 m/s), each to the end of the ascent burn, with the same nav and control cores as
-the graph (vtvl_bringup.runner.ClosedLoop). Prints a Markdown table: runs that tumbled (tilt > 30 deg after
+the graph (vtvl_bringup.campaign.runner.ClosedLoop). Prints a Markdown table: runs that tumbled (tilt > 30 deg after
 the first 0.5 s of the burn), worst and mean of the per-run max tilt, |v_xy| at burnout, and the law's
 compute time per tick (p50 / p99).
 """
@@ -25,7 +25,7 @@ _venv.ensure()
 import numpy as np  # noqa: E402
 
 from vtvl_bringup import paths  # noqa: E402
-from vtvl_bringup.runner import ClosedLoop, run_in_process  # noqa: E402
+from vtvl_bringup.campaign.runner import ClosedLoop, run_in_process  # noqa: E402
 from vtvl_common.params import from_flat, load_params_file  # noqa: E402
 from vtvl_common.quaternion import tilt_angle  # noqa: E402
 from vtvl_common.vehicle.config import VehicleConfig  # noqa: E402

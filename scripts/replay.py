@@ -17,7 +17,7 @@ import _venv
 
 _venv.ensure()
 
-from vtvl_bringup import player_node  # noqa: E402
+from vtvl_bringup.record import player_node  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

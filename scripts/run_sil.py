@@ -24,7 +24,7 @@ _venv.ensure()
 
 import yaml  # noqa: E402
 
-from vtvl_bringup import sil  # noqa: E402
+from vtvl_bringup.launch import sil  # noqa: E402
 
 
 def _kv(text: str) -> tuple[str, object]:
@@ -147,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
         return rc
     print(sil.format_summary(summary))
     if a.plot and summary.get("bag") and rc == 0:
-        from vtvl_bringup.plot import plot_bag
+        from vtvl_bringup.report.plot import plot_bag
 
         out = Path(summary["run_dir"]) / "plots"
         files = plot_bag(Path(summary["bag"]), out)

@@ -33,9 +33,9 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "vtvl_recorder = vtvl_bringup.recorder_node:main",
-            "vtvl_player = vtvl_bringup.player_node:main",
-            "vtvl_open_loop = vtvl_bringup.open_loop_node:main",
+            "vtvl_recorder = vtvl_bringup.record.recorder_node:main",
+            "vtvl_player = vtvl_bringup.record.player_node:main",
+            "vtvl_open_loop = vtvl_bringup.launch.open_loop_node:main",
         ],
     },
 )

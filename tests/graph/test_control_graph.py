@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from vtvl_bringup import bag as bagmod
-from vtvl_bringup import sil
-from vtvl_bringup.runner import ClosedLoop, run_in_process
+from vtvl_bringup.campaign.runner import ClosedLoop, run_in_process
+from vtvl_bringup.launch import sil
+from vtvl_bringup.record import bag as bagmod
 from vtvl_common.quaternion import tilt_angle
 
 pytestmark = pytest.mark.graph

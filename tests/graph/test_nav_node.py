@@ -18,7 +18,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu
 
-from vtvl_bringup.launcher import DomainLease, ros_env
+from vtvl_bringup.launch.launcher import DomainLease, ros_env
 from vtvl_common.atmosphere import isa_pressure
 from vtvl_common.ros import conversions as cv
 from vtvl_common.ros.qos import LOCKSTEP_QOS

@@ -20,7 +20,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 
-from vtvl_bringup import bag as B  # noqa: E402
+from vtvl_bringup.record import bag as B  # noqa: E402
 from vtvl_common.ros.qos import LOCKSTEP_QOS  # noqa: E402
 
 BIN = Path(sys.executable).parent

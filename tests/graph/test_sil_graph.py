@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vtvl_bringup import bag as bagmod
-from vtvl_bringup import sil
-from vtvl_bringup.open_loop import OpenLoopCommander, OpenLoopConfig
-from vtvl_bringup.runner import run_in_process
+from vtvl_bringup.campaign.runner import run_in_process
+from vtvl_bringup.launch import sil
+from vtvl_bringup.launch.open_loop import OpenLoopCommander, OpenLoopConfig
+from vtvl_bringup.record import bag as bagmod
 from vtvl_common.params import from_flat
 
 pytestmark = pytest.mark.graph
@@ -235,7 +235,7 @@ def test_signal_mid_run_leaves_no_process_and_a_readable_bag(tmp_path, sig, code
 
 @pytest.mark.parametrize("nav", ["riekf", "ekf"])
 def test_nav_node_publishes_every_tick_and_equals_the_replay_evaluation(tmp_path, nav):
-    from vtvl_bringup import nav_eval
+    from vtvl_bringup.campaign import nav_eval
 
     rc, s = _run(tmp_path, nav, seed=5, overrides={"integration.max_time_s": 6.0, "gnss.enabled": True}, nav=nav)
     assert rc == 0, sil.format_summary(s)

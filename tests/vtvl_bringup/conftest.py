@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vtvl_bringup import bag as B
+from vtvl_bringup.record import bag as B
 
 TICK_S = 0.02
 T_END_S = 4.0

@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 from rclpy.serialization import serialize_message
 
-from vtvl_bringup import bag as B
-from vtvl_bringup import campaign as C
 from vtvl_bringup import paths
-from vtvl_bringup.runner import iter_outputs
+from vtvl_bringup.campaign import nav as C
+from vtvl_bringup.campaign.runner import iter_outputs
+from vtvl_bringup.record import bag as B
 from vtvl_common.geodesy import enu_to_geodetic
 from vtvl_common.lockstep import ExactSync
 from vtvl_common.params import flatten, params_yaml

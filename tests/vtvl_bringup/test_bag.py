@@ -15,7 +15,7 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader
 
-from vtvl_bringup import bag as B
+from vtvl_bringup.record import bag as B
 
 
 def test_roundtrip_with_mcap_ros2_decoder(flight_bag):
@@ -170,7 +170,7 @@ def test_killed_writer_keeps_flushed_chunks(tmp_path):
     script = textwrap.dedent(
         f"""
         import os
-        from vtvl_bringup import bag as B
+        from vtvl_bringup.record import bag as B
         ts = B.typestore()
         Clock, Time = ts.types["rosgraph_msgs/msg/Clock"], ts.types["builtin_interfaces/msg/Time"]
         w = B.BagWriter({str(bag)!r}, chunk_size_bytes=10**9, flush_period_s=1e9)

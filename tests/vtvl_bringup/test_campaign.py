@@ -11,7 +11,7 @@ import pytest
 from scipy.stats import chi2
 from scipy.stats import t as student_t
 
-from vtvl_bringup import campaign as C
+from vtvl_bringup.campaign import nav as C
 from vtvl_common.geodesy import enu_to_geodetic
 from vtvl_common.ros import conversions as cv
 from vtvl_nav.evaluation import chi2_bounds

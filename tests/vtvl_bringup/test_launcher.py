@@ -6,7 +6,7 @@ import os
 import sys
 import time
 
-from vtvl_bringup.launcher import DomainLease, Graph, ros_env
+from vtvl_bringup.launch.launcher import DomainLease, Graph, ros_env
 
 
 def _alive(pid: int) -> bool:
@@ -67,7 +67,7 @@ def test_nodes_die_with_a_launcher_that_is_killed(tmp_path):
     code = (
         "import sys, time\n"
         "from pathlib import Path\n"
-        "from vtvl_bringup.launcher import Graph\n"
+        "from vtvl_bringup.launch.launcher import Graph\n"
         f"g = Graph(Path({str(tmp_path)!r}), 152)\n"
         "p = g.start('orphan', [sys.executable, '-c', 'import time; time.sleep(60)'])\n"
         "print(p.pid, flush=True)\n"

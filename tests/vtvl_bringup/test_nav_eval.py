@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from navbag import nav_messages, node_ticks, sim_messages, write_bag
 
-from vtvl_bringup import campaign as C
-from vtvl_bringup import nav_eval as NE
+from vtvl_bringup.campaign import nav as C
+from vtvl_bringup.campaign import nav_eval as NE
 from vtvl_nav.evaluation import compute_errors
 from vtvl_nav.navigator import Navigator
 from vtvl_nav.riekf import RIEKF

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from vtvl_bringup.open_loop import OpenLoopCommander, OpenLoopConfig
+from vtvl_bringup.launch.open_loop import OpenLoopCommander, OpenLoopConfig
 
 
 def test_constant_sine_start_and_fire():

@@ -6,8 +6,8 @@ import random
 
 import pytest
 
-from vtvl_bringup import bag as B
-from vtvl_bringup.playback import CLOCK_TOPIC, run_playback
+from vtvl_bringup.record import bag as B
+from vtvl_bringup.record.playback import CLOCK_TOPIC, run_playback
 
 
 class FakeClock:

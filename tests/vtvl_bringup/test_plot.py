@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from conftest import EVENTS, JOINTS, actuator_values, traj, write_flight_bag
 
-from vtvl_bringup import bag as B
-from vtvl_bringup import plot as P
+from vtvl_bringup.record import bag as B
+from vtvl_bringup.report import plot as P
 from vtvl_common import quaternion as quat
 
 NAMES = {"summary", "altitude", "velocity", "attitude", "gimbal", "wheel", "thrust", "imu", "baro"}

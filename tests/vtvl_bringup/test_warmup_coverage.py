@@ -7,7 +7,8 @@ import numba
 import numpy as np
 import pytest
 
-from vtvl_bringup import campaign, paths
+from vtvl_bringup import paths
+from vtvl_bringup.campaign import nav as campaign
 from vtvl_nav import ekf, measurements, navigator, riekf
 from vtvl_nav.navigator import Navigator
 from vtvl_nav.warmup import warm_up

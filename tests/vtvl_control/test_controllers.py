@@ -6,46 +6,16 @@ import math
 
 import numpy as np
 import pytest
+from _control_flights import _fly_tilted, _motors, _vehicle
 
 from vtvl_bringup import paths
-from vtvl_common.params import from_flat, load_params_file
-from vtvl_common.quaternion import from_axis_angle, tilt_angle
-from vtvl_common.vehicle.config import VehicleConfig
+from vtvl_common.quaternion import from_axis_angle
 from vtvl_control.config import ControlConfig
 from vtvl_control.design import VehicleDesign
 from vtvl_control.errors import error_vector, roll_free
 from vtvl_control.interface import NavInput, Setpoint
 from vtvl_control.registry import CONTROLLERS, family_of, make_loop
 from vtvl_sim.plant import Plant
-
-
-def _vehicle(**over) -> VehicleConfig:
-    flat = load_params_file(paths.default_vehicle_config(), "vtvl_sim")
-    flat.update(over)
-    return from_flat(VehicleConfig, flat)
-
-
-def _fly_tilted(name: str, tilt_deg: float, axis, seconds: float = 2.0, **over):
-    """Airborne at 50 m with the ascent motor just lit and the body tilted: tilt history under control."""
-    v = _vehicle(**{"integration.pad_hold_s": 0.0, **over})
-    design = VehicleDesign(v, *_motors(v))
-    loop = make_loop(name, design, ControlConfig(controller=name))
-    plant = Plant.from_config(v, paths.config_dir(), 0)
-    q0 = from_axis_angle(np.asarray(axis, dtype=float), math.radians(tilt_deg))
-    plant.set_state([0.0, 0.0, 50.0], [0.0, 0.0, 0.0], q0)
-    out = plant.initial_output()
-    tilts = []
-    for k in range(round(seconds / 0.02)):
-        tr = out.truth
-        cmd = loop.step(NavInput(k * 0.02, tr.p_n, tr.v_n, tr.q_nb, tr.omega_b, out.actuators.wheel_speed_rad_s), None)
-        out = plant.step(cmd.moment_b_nm)
-        tilts.append(math.degrees(tilt_angle(out.truth.q_nb)))
-    return np.array(tilts), loop
-
-
-def _motors(v):
-    d = VehicleDesign.from_config(v, paths.config_dir())
-    return d.ascent, d.landing
 
 
 @pytest.mark.parametrize("axis", [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.6, -0.8, 0.0)])

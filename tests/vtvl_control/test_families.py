@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from _control_flights import _fly_tilted, _motors, _vehicle
 
 from vtvl_common.quaternion import from_axis_angle
 from vtvl_control.config import ControlConfig, LqrConfig, MpcConfig, PidConfig
@@ -17,8 +18,6 @@ from vtvl_control.models import delays_of
 from vtvl_control.mpc import MpcLaw
 from vtvl_control.pid import axis_model, tune_pid
 from vtvl_control.registry import CONTROLLERS, make_loop
-
-from .test_controllers import _fly_tilted, _motors, _vehicle
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vtvl_bringup.nav_tuning import nav_config
+from vtvl_bringup.launch.nav_tuning import nav_config
 from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_nav.config import NavConfig
 from vtvl_nav.interface import BaroSample, GnssSample, ImuSample, Tick

@@ -198,7 +198,7 @@ def compute_errors(est: dict[str, np.ndarray], truth: dict[str, np.ndarray]) -> 
         ``t_s (N,)`` s, ``p_n (N,3)`` m, ``v_n (N,3)`` m/s (frame n), ``q_nb (N,4)`` [w,x,y,z] body->n, and
         optionally ``P (N,15,15)`` in ERR coordinates (without it ``sigma`` and ``nees`` are NaN).
     truth : dict
-        ``t_s``, ``p_n``, ``v_n``, ``q_nb`` of the truth (e.g. :func:`vtvl_bringup.bag.odometry_arrays`).
+        ``t_s``, ``p_n``, ``v_n``, ``q_nb`` of the truth (e.g. :func:`vtvl_bringup.record.bag.odometry_arrays`).
     """
     ie, it = common_indices(est["t_s"], truth["t_s"])
     dp = np.asarray(truth["p_n"], float)[it] - np.asarray(est["p_n"], float)[ie]
@@ -222,7 +222,7 @@ def flight_window(
     """``(t_liftoff_s, t_end_s)`` of the flight phase.
 
     From the ``liftoff`` and ``touchdown``/``timeout`` events when given (objects with ``t_s`` and ``name``,
-    e.g. :class:`vtvl_bringup.bag.Event`); otherwise from the truth: liftoff = the last stamp before the
+    e.g. :class:`vtvl_bringup.record.bag.Event`); otherwise from the truth: liftoff = the last stamp before the
     vehicle first moves (``|v| > moving_tol`` m/s or ``z > moving_tol`` m), end = the last stamp.
     """
     t = np.asarray(truth["t_s"], float)

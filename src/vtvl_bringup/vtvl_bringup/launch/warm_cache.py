@@ -1,4 +1,4 @@
-"""Fill numba's on-disk cache (``python -m vtvl_bringup.warm_cache``; scripts/bootstrap runs it once).
+"""Fill numba's on-disk cache (``python -m vtvl_bringup.launch.warm_cache``; scripts/bootstrap runs it once).
 
 Every hot kernel is ``@njit(cache=True)``: the first process that calls one compiles it (seconds) and
 later processes load it (milliseconds). Compiling everything once at set-up keeps that cost out of the

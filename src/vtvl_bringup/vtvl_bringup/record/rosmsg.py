@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import importlib
 
-from vtvl_bringup.bag import normalize_msgtype
+from vtvl_bringup.record.bag import normalize_msgtype
 
 
 def msg_class(msgtype: str):

@@ -16,9 +16,9 @@ from pathlib import Path
 from typing import Any
 
 from vtvl_bringup import paths
-from vtvl_bringup.launcher import DomainLease, Graph, executable
-from vtvl_bringup.nav_tuning import nav_config
-from vtvl_bringup.open_loop import OpenLoopConfig
+from vtvl_bringup.launch.launcher import DomainLease, Graph, executable
+from vtvl_bringup.launch.nav_tuning import nav_config
+from vtvl_bringup.launch.open_loop import OpenLoopConfig
 from vtvl_common.params import ConfigError, flatten, from_flat, load_params_file, params_yaml
 from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_common.vehicle.motor import EngError, load_eng

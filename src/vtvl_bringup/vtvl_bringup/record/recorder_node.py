@@ -31,8 +31,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from vtvl_bringup.bag import BagWriter, cdr_stamp_ns, counts_json, has_leading_stamp, make_qos, normalize_msgtype
-from vtvl_bringup.rosmsg import msg_class
+from vtvl_bringup.record.bag import BagWriter, cdr_stamp_ns, counts_json, has_leading_stamp, make_qos, normalize_msgtype
+from vtvl_bringup.record.rosmsg import msg_class
 from vtvl_common.ros.qos import LOCKSTEP_QOS
 from vtvl_common.ros.spin import init_with_stop_flag
 

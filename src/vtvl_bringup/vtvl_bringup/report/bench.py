@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from vtvl_bringup import paths, sil
+from vtvl_bringup import paths
+from vtvl_bringup.launch import sil
 from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_sim.plant import Plant
 

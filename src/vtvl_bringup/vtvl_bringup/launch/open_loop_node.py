@@ -1,5 +1,5 @@
 """``vtvl_open_loop`` node: answers every /clock tick with /control/cmd and /guidance/motor stamped on
-that tick, from :class:`vtvl_bringup.open_loop.OpenLoopCommander`."""
+that tick, from :class:`vtvl_bringup.launch.open_loop.OpenLoopCommander`."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from vtvl_bringup.open_loop import OpenLoopCommander, OpenLoopConfig
+from vtvl_bringup.launch.open_loop import OpenLoopCommander, OpenLoopConfig
 from vtvl_common.ros import conversions as cv
 from vtvl_common.ros.params import declare_schema, read_schema
 from vtvl_common.ros.qos import LOCKSTEP_QOS

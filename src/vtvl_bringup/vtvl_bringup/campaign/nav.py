@@ -1,12 +1,12 @@
 """Monte Carlo navigation campaigns on the in-process plant (no DDS; ``scripts/nav_campaign.py``).
 
 For each seed the vehicle is flown with :class:`vtvl_sim.plant.Plant` (the same core and tick order as the
-graph's sim node, see :mod:`vtvl_bringup.runner`), its outputs are turned into the Ticks the navigation
+graph's sim node, see :mod:`vtvl_bringup.campaign.runner`), its outputs are turned into the Ticks the navigation
 node would build (:func:`plant_ticks`: the node's :class:`~vtvl_nav.ticks.TickAssembler` fed with the sim
 node's stamps and conversions — GNSS goes ENU → WGS-84 (:func:`vtvl_common.geodesy.enu_to_geodetic`) →
 degrees in the message → radians → :func:`vtvl_nav.gnss.gnss_sample`, exactly as in the graph), every
 requested filter runs on them, and the run's errors are scored with :mod:`vtvl_nav.evaluation` against the
-truth stamped on the tick (as /truth/odom is). Replay of a recorded bag (:mod:`vtvl_bringup.nav_eval`),
+truth stamped on the tick (as /truth/odom is). Replay of a recorded bag (:mod:`vtvl_bringup.campaign.nav_eval`),
 campaign and graph therefore agree.
 
 Runs are independent tasks on a :class:`concurrent.futures.Executor`: a process pool by default, or a Dask
@@ -45,9 +45,9 @@ import numpy as np
 from scipy.stats import t as student_t
 
 from vtvl_bringup import paths
-from vtvl_bringup.nav_tuning import nav_config
-from vtvl_bringup.open_loop import OpenLoopCommander, OpenLoopConfig
-from vtvl_bringup.runner import iter_outputs
+from vtvl_bringup.campaign.runner import iter_outputs
+from vtvl_bringup.launch.nav_tuning import nav_config
+from vtvl_bringup.launch.open_loop import OpenLoopCommander, OpenLoopConfig
 from vtvl_common.geodesy import enu_to_geodetic
 from vtvl_common.params import from_flat, load_params_file
 from vtvl_common.vehicle.config import VehicleConfig
@@ -220,9 +220,9 @@ def fly(sc: Scenario, seed: int, filters: Sequence[str]) -> dict[str, Any]:
     -------
     dict
         ``truth`` (``t_s``, ``p_n``, ``v_n``, ``q_nb`` at the tick stamps), ``events`` (list of plant Events),
-        ``est`` {filter: stacked NavStates (see :func:`vtvl_bringup.nav_eval.run_navigator`)}, ``nav_cfg``.
+        ``est`` {filter: stacked NavStates (see :func:`vtvl_bringup.campaign.nav_eval.run_navigator`)}, ``nav_cfg``.
     """
-    from vtvl_bringup.nav_eval import _stack, make_core
+    from vtvl_bringup.campaign.nav_eval import _stack, make_core
     from vtvl_nav.navigator import Navigator
     from vtvl_sim.plant import Plant
 

@@ -11,12 +11,12 @@ filter replayed on a bag of a ``--nav riekf`` run reproduces the recorded /nav/o
 node released by its wall-clock watchdog is the one exception: a replay never forces a tick).
 
 The estimates are compared with /truth/odom (twist rotated into n by
-:func:`vtvl_bringup.bag.odometry_arrays`) with :mod:`vtvl_nav.evaluation`: errors, NEES over (p, v, θ),
+:func:`vtvl_bringup.record.bag.odometry_arrays`) with :mod:`vtvl_nav.evaluation`: errors, NEES over (p, v, θ),
 metrics over the flight phase (liftoff to touchdown, from /vehicle/events) and over the pad phase.
 
 NavConfig: the run folder's own ``params.yaml`` (section ``vtvl_nav``; the folder holding the bag, or the bag
 folder itself) when present — the parameters the node ran with — else
-:func:`vtvl_bringup.nav_tuning.nav_config` of the default vehicle.
+:func:`vtvl_bringup.launch.nav_tuning.nav_config` of the default vehicle.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from vtvl_bringup import bag as bagmod
+from vtvl_bringup.record import bag as bagmod
 from vtvl_common.lockstep import ExactSync
 from vtvl_common.params import from_flat, load_params_file
 from vtvl_nav.config import NavConfig
@@ -115,7 +115,7 @@ def bag_nav_config(bag: str | os.PathLike, gnss: bool | None = None) -> tuple[Na
     else:
         cfg = None
     if cfg is None:
-        from vtvl_bringup.nav_tuning import nav_config
+        from vtvl_bringup.launch.nav_tuning import nav_config
         from vtvl_common.vehicle.config import VehicleConfig
 
         cfg, source = nav_config(VehicleConfig()), "default vehicle (nav_tuning.nav_config)"
@@ -236,7 +236,7 @@ def replay_estimates(
 
 
 def recorded_estimates(bag: str | os.PathLike, topic: str = "/nav/odom") -> dict[str, np.ndarray]:
-    """The bag's recorded estimates (:func:`vtvl_bringup.bag.odometry_arrays`: ``t_s``, ``p_n``, ``v_n`` in n,
+    """The bag's recorded estimates (:func:`vtvl_bringup.record.bag.odometry_arrays`: ``t_s``, ``p_n``, ``v_n`` in n,
     ``q_nb``, ``omega_b``, ``pose_cov``, ``twist_cov``); empty arrays when the topic is absent."""
     if topic not in bagmod.read_info(bag).topics:
         return {"t_s": np.zeros(0), "p_n": np.zeros((0, 3)), "v_n": np.zeros((0, 3)), "q_nb": np.zeros((0, 4))}
@@ -428,7 +428,7 @@ def plot_evaluation(res: BagEvaluation, out_dir: str | os.PathLike, dpi: int = 1
     (NEES with the χ²(9) 95 % band), and ``attitude_error.png`` comparing the filters; events marked."""
     import matplotlib.pyplot as plt
 
-    from vtvl_bringup.plot import _mark_events
+    from vtvl_bringup.report.plot import _mark_events
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

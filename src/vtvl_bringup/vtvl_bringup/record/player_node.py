@@ -12,7 +12,7 @@ wait_subscribers : int  before playing, wait (up to wait_timeout_s) until every 
 wait_timeout_s : float  bound of that wait (default 30 s); on timeout it plays anyway and warns
 qos_depth : int         KEEP_LAST depth of the reliable publishers (default 5000)
 
-The scheduling (order, timing, /clock synthesis) is the ROS-free :mod:`vtvl_bringup.playback`.
+The scheduling (order, timing, /clock synthesis) is the ROS-free :mod:`vtvl_bringup.record.playback`.
 Exits when the bag is done, or on SIGINT/SIGTERM.
 """
 
@@ -27,9 +27,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from vtvl_bringup.bag import iter_raw, read_info
-from vtvl_bringup.playback import CLOCK_TOPIC, CLOCK_TYPE, PlaybackStats, run_playback
-from vtvl_bringup.rosmsg import msg_class
+from vtvl_bringup.record.bag import iter_raw, read_info
+from vtvl_bringup.record.playback import CLOCK_TOPIC, CLOCK_TYPE, PlaybackStats, run_playback
+from vtvl_bringup.record.rosmsg import msg_class
 from vtvl_common.ros.spin import init_with_stop_flag
 
 

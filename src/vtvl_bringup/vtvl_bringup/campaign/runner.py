@@ -132,7 +132,7 @@ class ClosedLoop:
     controller : str
         A :mod:`vtvl_control.registry` name (or ``package.module:Class``).
     nav_cfg : NavConfig, optional
-        Navigation parameters (default: :func:`vtvl_bringup.nav_tuning.nav_config` of the vehicle, as
+        Navigation parameters (default: :func:`vtvl_bringup.launch.nav_tuning.nav_config` of the vehicle, as
         ``run_sil.py`` uses).
     control_overrides : dict, optional
         ``ControlConfig`` keys, as ``--control-set``.
@@ -141,9 +141,9 @@ class ClosedLoop:
     """
 
     def __init__(self, vehicle, nav: str, controller: str, nav_cfg=None, control_overrides=None, config_dir=None):
-        from vtvl_bringup.campaign import NodeTicks
-        from vtvl_bringup.nav_eval import make_core
-        from vtvl_bringup.nav_tuning import nav_config
+        from vtvl_bringup.campaign.nav import NodeTicks
+        from vtvl_bringup.campaign.nav_eval import make_core
+        from vtvl_bringup.launch.nav_tuning import nav_config
         from vtvl_common.params import from_flat
         from vtvl_control.config import ControlConfig
         from vtvl_control.design import VehicleDesign

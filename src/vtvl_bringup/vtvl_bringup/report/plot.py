@@ -24,7 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from vtvl_bringup import bag as bagmod
+from vtvl_bringup.record import bag as bagmod
 
 __all__ = ["Flight", "attitude_angles", "figures", "load_flight", "plot_bag"]
 

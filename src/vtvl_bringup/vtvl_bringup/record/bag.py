@@ -198,7 +198,7 @@ class BagWriter:
         self._file = open(self.mcap_path, "xb")
         # chunk_size is managed here (not by mcap) so that every closed chunk is also flushed to the OS.
         self._mcap = _McapWriter(self._file, chunk_size=2**62, compression=comp[compression], index_types=IndexType.ALL)
-        self._mcap.start(profile="ros2", library="vtvl_bringup.bag")
+        self._mcap.start(profile="ros2", library="vtvl_bringup.record.bag")
         self._chunk_size = int(chunk_size_bytes)
         self._flush_period_s = float(flush_period_s)
         self._monotonic = monotonic

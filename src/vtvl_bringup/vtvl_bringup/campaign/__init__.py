@@ -1,0 +1,1 @@
+"""In-process runs and campaigns: the runner, navigation and controller campaigns, replay evaluation."""

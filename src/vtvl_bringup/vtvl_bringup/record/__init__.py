@@ -1,0 +1,1 @@
+"""Recording and replay: the bag library, the recorder and player nodes."""
