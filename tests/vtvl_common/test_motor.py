@@ -192,3 +192,12 @@ def test_curve_arrays_are_read_only():
     m = load_eng(F15)
     with pytest.raises(ValueError):
         m.thrust_n[1] = 0.0
+
+
+def test_scaled_motor_scales_thrust_and_impulse():
+    m = load_eng(F15)
+    s = m.scaled(1.03)
+    assert s.total_impulse_ns == pytest.approx(1.03 * m.total_impulse_ns, rel=1e-12)
+    assert s.burn_time_s == m.burn_time_s and s.propellant_mass_kg == m.propellant_mass_kg
+    assert s.thrust(1.0) == pytest.approx(1.03 * m.thrust(1.0), rel=1e-12)
+    assert m.scaled(1.0) is m

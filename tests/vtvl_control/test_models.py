@@ -93,7 +93,7 @@ def test_attitude_model_matches_plant_finite_differences(design):
 
         xdot = np.empty(dyn.NX)
         diag = np.empty(dyn.ND)
-        dyn.evaluate(t, plant._x, np.array([ux, 0.0, 0.0]), np.zeros(3), False, plant._P, plant._MP,
+        dyn.evaluate(t, plant._x, np.array([ux, 0, 0, 0, 0, 0.0]), np.zeros(3), False, plant._P, plant._MP,
                      *plant._curves(), plant._aero_p, xdot, diag)  # fmt: skip
         return float(xdot[dyn.IX_W])
 

@@ -9,6 +9,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
+from vtvl_common.params import from_flat
 from vtvl_common.vehicle.config import IntegrationConfig, VehicleConfig
 from vtvl_sim import dynamics as dyn
 from vtvl_sim.actuators import ActuatorTiming, gimbal_force, wheel_torque
@@ -127,7 +128,7 @@ def test_positive_command_gives_positive_angular_acceleration(axis):
     plant = Plant.from_config(cfg, _config_dir(), seed=0)
     plant.set_state([0, 0, 50.0], [0, 0, 0])
     x = plant.state
-    u = np.zeros(3)
+    u = np.zeros(dyn.NU)
     u[axis] = 0.01
     xdot = np.empty(dyn.NX)
     diag = np.empty(dyn.ND)
@@ -144,7 +145,7 @@ def test_positive_command_gives_positive_angular_acceleration(axis):
         expect_sign = np.array([0.0, 1.0]) if axis == 0 else np.array([-1.0, 0.0])
         assert np.sign(a_b[:2]) @ expect_sign == 1.0
         lever = diag[dyn.DG_CG] - cfg.gimbal.pivot_from_tail_m
-        np.testing.assert_allclose(np.cross([0, 0, -lever], a_b), u, atol=1e-12)
+        np.testing.assert_allclose(np.cross([0, 0, -lever], a_b), u[:3], atol=1e-12)
 
 
 def test_wheel_torque_limits():
@@ -186,3 +187,48 @@ def test_wheel_timing_with_mid_tick_delay():
     assert timing.switch_times(4) == [pytest.approx(4 * 0.02 + 0.013)]
     assert timing.wheel_source(0.08 + 0.0129) == 3
     assert timing.wheel_source(0.08 + 0.0131) == 4
+
+
+def test_thrust_misalignment_moment_sign_and_size():
+    """A mounting error of +δ about body x turns the thrust toward −y: moment l T sin δ about −x; +δ about
+    y toward +x: moment −l T sin δ about y (the signed lever r_cot = (0, 0, −l))."""
+    import math
+
+    for axis, sign in ((0, -1.0), (1, -1.0)):
+        mis = [0.0, 0.0]
+        mis[axis] = 0.01
+        cfg = from_flat(VehicleConfig, {"gimbal.misalignment_rad": mis, "aero_enabled": False})
+        plant = Plant.from_config(cfg, _config_dir(), seed=0)
+        plant.set_state([0, 0, 50.0], [0, 0, 0])
+        xdot, diag = np.empty(dyn.NX), np.empty(dyn.ND)
+        t = cfg.integration.pad_hold_s + 1.0
+        dyn.evaluate(t, plant.state, np.zeros(dyn.NU), np.zeros(3), False, plant._P, plant._MP,
+                     *plant._curves(), plant._aero_p, xdot, diag)  # fmt: skip
+        thrust, lever = diag[dyn.DG_THRUST_A], diag[dyn.DG_CG] - cfg.gimbal.pivot_from_tail_m
+        moment = xdot[dyn.IX_W + axis] * diag[dyn.DG_IT]
+        assert moment == pytest.approx(sign * lever * thrust * math.sin(0.01), rel=1e-9)
+        assert xdot[dyn.IX_W + 1 - axis] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_disturbance_moment_changes_the_angular_momentum_by_its_impulse():
+    """Before ignition, in vacuum, a disturbance M over [t0, t0 + d] changes ω by exactly M d / I (ω̇ is
+    constant), announced by its events; outside the window nothing turns."""
+    cfg = from_flat(
+        VehicleConfig,
+        {
+            "aero_enabled": False,
+            "integration.pad_hold_s": 5.0,
+            "disturbance.moment_nm": [0.002, -0.001, 0.0],
+            "disturbance.start_s": 0.031,  # inside a tick: the sub-steps must end on it
+            "disturbance.duration_s": 0.1,
+        },
+    )
+    plant = Plant.from_config(cfg, _config_dir(), seed=0)
+    plant.set_state([0, 0, 500.0], [0, 0, 0])
+    names = []
+    for _ in range(15):
+        out = plant.step(np.zeros(3))
+        names += [e.name for e in out.events]
+    it = out.truth.inertia_b_kg_m2[0]
+    np.testing.assert_allclose(out.truth.omega_b[:2], [0.002 * 0.1 / it, -0.001 * 0.1 / it], rtol=1e-9)
+    assert "disturbance_start" in names and "disturbance_end" in names

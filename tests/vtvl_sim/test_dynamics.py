@@ -279,7 +279,7 @@ def test_dynamics_derivative_matches_euler_equation_finite_difference():
     xdot = np.empty(dyn.NX)
     diag = np.empty(dyn.ND)
     dyn.evaluate(
-        0.0, x, np.zeros(3), np.zeros(3), False, plant._P, plant._MP, *plant._curves(), plant._aero_p, xdot, diag
+        0.0, x, np.zeros(dyn.NU), np.zeros(3), False, plant._P, plant._MP, *plant._curves(), plant._aero_p, xdot, diag
     )
     h = 1e-6
     from vtvl_common.quaternion import exp_rotvec, mul

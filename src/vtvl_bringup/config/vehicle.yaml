@@ -18,16 +18,19 @@ vtvl_sim:
     ascent_motor:
       eng_file: "motors/Estes_F15.eng"               # [-]: RASP .eng thrust curve (relative to the config file's folder)
       aft_end_from_tail_m: 0.005                     # [m] [-0.5, 10]: position of the motor's nozzle end, from the tail
+      thrust_scale: 1.0                              # [-] [0.5, 1.5]: the thrust curve times this (motor-to-motor impulse scatter at the same burn time)
     landing_motor:
       eng_file: "motors/Estes_F15.eng"               # [-]: RASP .eng thrust curve (relative to the config file's folder)
       aft_end_from_tail_m: 0.005                     # [m] [-0.5, 10]: position of the motor's nozzle end, from the tail
       ignition_delay_s: 0.1                          # [s] [0, 5]: delay from the fire command to first thrust
+      thrust_scale: 1.0                              # [-] [0.5, 1.5]: the thrust curve times this (motor-to-motor impulse scatter at the same burn time)
       enabled: true                                  # [-]: whether the vehicle carries a landing motor
     gimbal:
       limit_rad: 0.08726646259971647                 # [rad] (0, 0.5]: maximum deflection of the thrust vector from the centre line (= 5 deg)
       delay_s: 0.07                                  # [s] [0, 1]: command delay of eq. 21
       sample_s: 0.02                                 # [s] [0.001, 1]: sampling grid of eq. 21 (round(t - delay, sample))
       pivot_from_tail_m: 0.045                       # [m] [-0.5, 10]: gimbal pivot = point of thrust application (COT), from the tail
+      misalignment_rad: [0.0, 0.0]                   # [rad] [-0.05, 0.05]: fixed misalignment of the thrust axis at zero command: rotation about body x, then y (a mounting error)
     wheel:
       inertia_kg_m2: 2.2e-05                         # [kg*m^2] (0, 1]: wheel rotor inertia about the centre line
       max_torque_nm: 0.02                            # [N*m] [0, 10]: maximum torque the wheel motor can apply
@@ -72,6 +75,10 @@ vtvl_sim:
       gust_start_s: -1.0                             # [s] [-1, 10000]: start of the 1-cosine gust (negative: no gust)
       gust_duration_s: 1.0                           # [s] (0.01, 100]: gust duration
       gust_amplitude_m_s: [0.0, 0.0, 0.0]            # [m/s] [-50, 50]: peak gust velocity, navigation frame (ENU)
+    disturbance:
+      moment_nm: [0.0, 0.0, 0.0]                     # [N*m] [-10, 10]: moment about the CG, body axes
+      start_s: -1.0                                  # [s] [-1, 10000]: sim time it starts (negative: no disturbance)
+      duration_s: 0.1                                # [s] [0, 100]: how long it acts
     integration:
       tick_s: 0.02                                   # [s] [0.001, 0.1]: lockstep tick Tc (DESIGN.md §6)
       physics_dt_s: 0.002                            # [s] [1e-05, 0.002]: maximum RK4 step (>= 500 Hz)

@@ -33,7 +33,7 @@ from vtvl_common.earth import G0_M_S2
 from vtvl_common.vehicle.aero import aero_forces_moments, aero_params
 from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_common.vehicle.massprops import mass_properties, massprops_params
-from vtvl_common.vehicle.motor import EngMotor, load_eng
+from vtvl_common.vehicle.motor import EngMotor, load_motors
 
 __all__ = ["DesignPoint", "VehicleDesign", "NominalAscent"]
 
@@ -135,15 +135,7 @@ class VehicleDesign:
     @classmethod
     def from_config(cls, vehicle: VehicleConfig, config_dir: str | Path) -> VehicleDesign:
         """Load the motors (paths relative to ``config_dir``) and build the design model."""
-        base = Path(config_dir)
-
-        def resolve(p: str) -> Path:
-            path = Path(p)
-            return path if path.is_absolute() else base / path
-
-        ascent = load_eng(resolve(vehicle.ascent_motor.eng_file))
-        landing = load_eng(resolve(vehicle.landing_motor.eng_file)) if vehicle.landing_motor.enabled else None
-        return cls(vehicle, ascent, landing)
+        return cls(vehicle, *load_motors(vehicle, config_dir))
 
     # -- the vehicle at an instant -----------------------------------------------------------------------
     def point(

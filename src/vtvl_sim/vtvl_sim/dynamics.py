@@ -75,7 +75,9 @@ P_RIM_Z = 14  # P_RIM_Z + i: axial position of contact rim i, m from the tail (0
 N_NOSE_STATIONS = 16  # nose profile stations, shoulder to tip
 N_RIMS_MAX = 1 + N_NOSE_STATIONS  # the tail rim + the nose stations
 P_RIM_R = P_RIM_Z + N_RIMS_MAX  # P_RIM_R + i: radius of contact rim i, m (0 at the nose tip)
-P_SIZE = P_RIM_R + N_RIMS_MAX
+P_MIS_X = P_RIM_R + N_RIMS_MAX  # thrust-axis misalignment about body x, rad
+P_MIS_Y = P_MIS_X + 1  # thrust-axis misalignment about body y, rad
+P_SIZE = P_MIS_Y + 1
 
 # --- diagnostics array, evaluated at each output instant -----------------------------------------------
 DG_A_N = 0  # 0:3 acceleration of the CG, m/s^2, n
@@ -98,6 +100,10 @@ ND = 18
 U_X = 0
 U_Y = 1
 U_Z = 2
+U_DX = 3  # disturbance moment on the airborne body, N m, body axes (DisturbanceConfig)
+U_DY = 4
+U_DZ = 5
+NU = 6
 
 # --- event outputs of integrate_tick -------------------------------------------------------------------
 EV_LIFTOFF_T = 0
@@ -191,6 +197,18 @@ def evaluate(t, x, u, wind_n, on_pad, P, MP, at, af, ac, lt, lf, lc, aero_p, xdo
     m, cg, it, ia = mass_properties(imp_a, imp_l, MP)
     thr = thr_a + thr_l
     fx, fy, fz, mx, my, mz = gimbal_force(u[U_X], u[U_Y], thr, cg - P[P_PIVOT], P[P_GIMBAL_LIMIT])
+    if P[P_MIS_X] != 0.0 or P[P_MIS_Y] != 0.0:
+        # a fixed mounting error of the thrust axis: rotate the thrust vector about body x, then y, and take
+        # its moment with the same signed lever r_cot = (0, 0, -l)
+        cx, sx = math.cos(P[P_MIS_X]), math.sin(P[P_MIS_X])
+        cy, sy = math.cos(P[P_MIS_Y]), math.sin(P[P_MIS_Y])
+        fy1 = cx * fy - sx * fz
+        fz1 = sx * fy + cx * fz
+        fx2 = cy * fx + sy * fz1
+        fz2 = -sy * fx + cy * fz1
+        fx, fy, fz = fx2, fy1, fz2
+        lev = cg - P[P_PIVOT]
+        mx, my = lev * fy, -lev * fx
     ws = x[IX_WS]
     jw = P[P_WHEEL_J]
     uz = wheel_torque(u[U_Z], ws, P[P_WHEEL_MAX_TORQUE], P[P_WHEEL_MAX_SPEED])
@@ -202,6 +220,10 @@ def evaluate(t, x, u, wind_n, on_pad, P, MP, at, af, ac, lt, lf, lc, aero_p, xdo
     # body-axis force and moment about the CG (thrust + aero) and the wheel torque
     fbx, fby, fbz = fx, fy, fz
     tbx, tby, tbz = mx, my, mz + uz
+    if not on_pad:
+        tbx += u[U_DX]
+        tby += u[U_DY]
+        tbz += u[U_DZ]
     if P[P_AERO_ON] != 0.0:
         vax = x[IX_V] - wind_n[0]
         vay = x[IX_V + 1] - wind_n[1]
@@ -470,7 +492,7 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
     t_bp : np.ndarray (nb + 1,)
         ``t_bp[0]`` = tick start, then increasing breakpoints (sample instants, actuator switches, motor
         ignition/burnout), the last = tick end, s.
-    seg_u : np.ndarray (nb, 3)
+    seg_u : np.ndarray (nb, NU)
         Delayed command ``[u_x, u_y, u_z]`` (N m) applied on segment ``[t_bp[i], t_bp[i+1]]``.
     wind_n : np.ndarray (3,)
         Air velocity over the tick, m/s, n.

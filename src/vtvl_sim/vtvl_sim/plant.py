@@ -32,7 +32,7 @@ from vtvl_common.timing import sample_times
 from vtvl_common.vehicle.aero import aero_params
 from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_common.vehicle.massprops import mass_properties, massprops_params
-from vtvl_common.vehicle.motor import EngMotor, load_eng
+from vtvl_common.vehicle.motor import EngMotor, load_motors
 
 from . import dynamics as dyn
 from .actuators import ActuatorTiming
@@ -57,7 +57,7 @@ class Event:
         Instant of the event, s (located inside the physics step where applicable).
     name : str
         One of ``liftoff, ascent_ignition, ascent_burnout, landing_fire_command, landing_ignition,
-        landing_burnout, apogee, touchdown, timeout``.
+        landing_burnout, apogee, touchdown, timeout, disturbance_start, disturbance_end``.
     message : str
         Human-readable summary.
     values : dict[str, float]
@@ -99,6 +99,7 @@ class Truth:
     cg_from_tail_m: float
     inertia_b_kg_m2: np.ndarray  # diagonal (I_xx, I_yy, I_zz) about the CG
     on_pad: bool
+    wind_n: np.ndarray = field(default_factory=lambda: np.zeros(3))  # m/s, air velocity held over the tick
 
 
 @dataclass(frozen=True)
@@ -235,6 +236,7 @@ class Plant:
         P[dyn.P_AERO_ON] = 1.0 if cfg.aero_enabled else 0.0
         P[dyn.P_T_IGN_A] = it.pad_hold_s if ascent is not None else math.inf
         P[dyn.P_T_IGN_L] = math.inf
+        P[dyn.P_MIS_X], P[dyn.P_MIS_Y] = cfg.gimbal.misalignment_rad
         dyn.set_contact_geometry(P, cfg.airframe)
         self._P = P
         self._MP = massprops_params(
@@ -256,25 +258,23 @@ class Plant:
         self._x[dyn.IX_Q] = 1.0
         self._x[dyn.IX_P + 2] = dyn.cg_from_tail(0.0, P, self._MP, *self._curves())
         self._wind_n = np.zeros(3)
-        self._last_u = np.zeros(3)
+        self._last_u = np.zeros(dyn.NU)
         self._diag = self._evaluate(0.0, self._x, self._last_u)
         self._pending: list[tuple[float, str]] = []  # scheduled (time, event name) of motor events
         if ascent is not None:
             t_ig = float(it.pad_hold_s)
             self._pending += [(t_ig, "ascent_ignition"), (t_ig + ascent.burn_time_s, "ascent_burnout")]
+        dist = cfg.disturbance
+        self._dist = None
+        if dist.start_s >= 0.0 and dist.duration_s > 0.0 and any(dist.moment_nm):
+            self._dist = (float(dist.start_s), float(dist.start_s + dist.duration_s), np.asarray(dist.moment_nm))
+            self._pending += [(self._dist[0], "disturbance_start"), (self._dist[1], "disturbance_end")]
 
     # ------------------------------------------------------------------ construction helpers
     @classmethod
     def from_config(cls, cfg: VehicleConfig, config_dir: str | Path, seed: int, **kwargs) -> Plant:
         """Build a plant, loading the motors' .eng files relative to ``config_dir`` (the vehicle file's folder)."""
-        base = Path(config_dir)
-
-        def resolve(p: str) -> Path:
-            path = Path(p)
-            return path if path.is_absolute() else base / path
-
-        ascent = load_eng(resolve(cfg.ascent_motor.eng_file))
-        landing = load_eng(resolve(cfg.landing_motor.eng_file)) if cfg.landing_motor.enabled else None
+        ascent, landing = load_motors(cfg, config_dir)
         return cls(cfg, ascent, landing, seed, **kwargs)
 
     def _curves(self):
@@ -422,7 +422,7 @@ class Plant:
         nb = len(bp) - 1
 
         # delayed commands per segment (eq. 21 for the gimbal, continuous delay for the wheel)
-        seg_u = np.empty((nb, 3))
+        seg_u = np.zeros((nb, dyn.NU))
         timing = self.timing
         cmds = self._cmds
         for i in range(nb):
@@ -433,6 +433,8 @@ class Plant:
             seg_u[i, 0] = cg_[0]
             seg_u[i, 1] = cg_[1]
             seg_u[i, 2] = cmds[jw][2] if jw >= 0 else 0.0
+            if self._dist is not None and self._dist[0] <= tm < self._dist[1]:
+                seg_u[i, dyn.U_DX : dyn.U_DZ + 1] = self._dist[2]
 
         # wind, held over the tick
         x = self._x
@@ -598,6 +600,7 @@ class Plant:
             cg_from_tail_m=float(d[dyn.DG_CG]),
             inertia_b_kg_m2=np.array([d[dyn.DG_IT], d[dyn.DG_IT], d[dyn.DG_IA]]),
             on_pad=bool(self._flags[dyn.FL_ON_PAD]),
+            wind_n=self._wind_n.copy(),
         )
 
     def _actuators(self, t: float, x: np.ndarray, d: np.ndarray) -> Actuators:

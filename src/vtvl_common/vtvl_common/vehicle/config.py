@@ -66,6 +66,9 @@ class AscentMotorConfig:
         "motors/Estes_F15.eng", "", doc="RASP .eng thrust curve (relative to the config file's folder)"
     )
     aft_end_from_tail_m: float = spec(0.005, "m", -0.5, 10.0, "position of the motor's nozzle end, from the tail")
+    thrust_scale: float = spec(
+        1.0, "-", 0.5, 1.5, "the thrust curve times this (motor-to-motor impulse scatter at the same burn time)"
+    )
 
 
 @dataclass(frozen=True)
@@ -77,6 +80,9 @@ class LandingMotorConfig:
     )
     aft_end_from_tail_m: float = spec(0.005, "m", -0.5, 10.0, "position of the motor's nozzle end, from the tail")
     ignition_delay_s: float = spec(0.1, "s", 0.0, 5.0, "delay from the fire command to first thrust")
+    thrust_scale: float = spec(
+        1.0, "-", 0.5, 1.5, "the thrust curve times this (motor-to-motor impulse scatter at the same burn time)"
+    )
     enabled: bool = spec(True, "", doc="whether the vehicle carries a landing motor")
 
 
@@ -91,6 +97,13 @@ class GimbalConfig:
     sample_s: float = spec(0.02, "s", 0.001, 1.0, "sampling grid of eq. 21 (round(t - delay, sample))")
     pivot_from_tail_m: float = spec(
         0.045, "m", -0.5, 10.0, "gimbal pivot = point of thrust application (COT), from the tail"
+    )
+    misalignment_rad: tuple = spec(
+        (0.0, 0.0),
+        "rad",
+        -0.05,
+        0.05,
+        "fixed misalignment of the thrust axis at zero command: rotation about body x, then y (a mounting error)",
     )
 
 
@@ -199,6 +212,16 @@ class WindConfig:
 
 
 @dataclass(frozen=True)
+class DisturbanceConfig:
+    """A disturbance moment on the airborne body over a time window (pad release, a knock; campaigns use it
+    to scatter the attitude and rate at the start of the powered flight)."""
+
+    moment_nm: tuple = spec((0.0, 0.0, 0.0), "N*m", -10.0, 10.0, "moment about the CG, body axes")
+    start_s: float = spec(-1.0, "s", -1.0, 1e4, "sim time it starts (negative: no disturbance)")
+    duration_s: float = spec(0.1, "s", 0.0, 100.0, "how long it acts")
+
+
+@dataclass(frozen=True)
 class IntegrationConfig:
     """Time steps and run limits."""
 
@@ -225,6 +248,7 @@ class VehicleConfig:
     gnss: GnssConfig = field(default_factory=GnssConfig)
     atmosphere: AtmosphereConfig = field(default_factory=AtmosphereConfig)
     wind: WindConfig = field(default_factory=WindConfig)
+    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
     integration: IntegrationConfig = field(default_factory=IntegrationConfig)
     aero_enabled: bool = spec(True, "", doc="aerodynamic forces and moments on (off: vacuum, for analytic checks)")
 

@@ -157,6 +157,25 @@ class EngMotor:
     thrust_n: np.ndarray
     cum_impulse_ns: np.ndarray
 
+    def scaled(self, factor: float) -> EngMotor:
+        """The same motor with its thrust (and so its impulse) multiplied by ``factor`` (a motor-to-motor
+        scatter of the impulse at the same burn time and propellant mass)."""
+        if factor == 1.0:
+            return self
+        thrust = self.thrust_n * factor
+        return EngMotor(
+            self.name,
+            self.manufacturer,
+            self.diameter_m,
+            self.length_m,
+            self.delays,
+            self.propellant_mass_kg,
+            self.loaded_mass_kg,
+            self.time_s,
+            _readonly(thrust),
+            _readonly(cumulative_impulse(self.time_s, thrust)),
+        )
+
     @property
     def burn_time_s(self) -> float:
         """Time of the last curve point (burnout), s."""
@@ -344,3 +363,16 @@ def load_eng(path: str | Path) -> EngMotor:
         thrust_n=_readonly(f_arr),
         cum_impulse_ns=_readonly(cum),
     )
+
+
+def load_motors(vehicle, config_dir: str | Path) -> tuple[EngMotor, EngMotor | None]:
+    """The vehicle's ascent and landing motors (``None`` when no landing motor is carried), their .eng
+    paths relative to ``config_dir``, each scaled by its ``thrust_scale``."""
+    base = Path(config_dir)
+
+    def load(path: str, scale: float) -> EngMotor:
+        pth = Path(path)
+        return load_eng(pth if pth.is_absolute() else base / pth).scaled(scale)
+
+    a, lm = vehicle.ascent_motor, vehicle.landing_motor
+    return load(a.eng_file, a.thrust_scale), (load(lm.eng_file, lm.thrust_scale) if lm.enabled else None)
