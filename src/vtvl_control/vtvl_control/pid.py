@@ -26,6 +26,7 @@ the airframe's aerodynamic instability no PID reaches the classical 45° / 6 dB:
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -38,9 +39,10 @@ from .config import PidConfig
 from .design import DesignPoint, VehicleDesign
 from .errors import error_vector
 from .interface import Context, NavInput, Setpoint
+from .margins import margins
 from .models import ATT, attitude_model, delays_of, discretize_delayed, pade_augment
 
-__all__ = ["PidGains", "tune_pid", "PidLaw", "axis_model", "loop_margins"]
+__all__ = ["PidGains", "tune_pid", "PidLaw", "axis_model"]
 
 _AXIS = [ATT.IE.start, ATT.E.start, ATT.W.start]  # x-axis states ∫e_x, e_x, ω_x
 
@@ -68,28 +70,14 @@ def axis_model(dp: DesignPoint, delay_s: float | None, delay_ticks: float | None
     return np.asarray(aug.A), np.asarray(aug.B), 3, 0.0
 
 
-def _stable(A: np.ndarray, dt: float) -> bool:
-    ev = np.linalg.eigvals(A)
-    return bool(np.all(np.abs(ev) < 1.0 - 1e-9)) if dt else bool(np.all(ev.real < -1e-9))
+def _row(A: np.ndarray, k3) -> np.ndarray:
+    """The PID gains on the axis states as a row over the model's states (delay states get 0)."""
+    K = np.zeros((1, A.shape[0]))
+    K[0, :3] = k3
+    return K
 
 
-def loop_margins(A, B, K: np.ndarray, dt: float, gm_db: float):
-    """Closed-loop stability and margins of ``u = −K x_plant`` (loop broken at the input). Returns
-    ``(stable, gm_ok, pm_deg, wc_rad_s)``."""
-    n = A.shape[0]
-    Kf = np.zeros((1, n))
-    Kf[0, : K.size] = K
-    if not _stable(A - B @ Kf, dt):
-        return False, False, 0.0, 0.0
-    g = 10 ** (gm_db / 20.0)
-    gm_ok = _stable(A - g * B @ Kf, dt) and _stable(A - B @ Kf / g, dt)
-    loop = ct.ss(A, B, Kf, np.zeros((1, 1)), dt) if dt else ct.ss(A, B, Kf, np.zeros((1, 1)))
-    _gm, pm, _sm, _wpc, wc, _wms = ct.stability_margins(loop)
-    pm = float(pm) if np.isfinite(pm) else 0.0
-    wc = float(wc) if np.isfinite(wc) else 0.0
-    return True, gm_ok, pm, wc
-
-
+@functools.lru_cache(maxsize=32)
 def tune_pid(dp: DesignPoint, cfg: PidConfig, discrete: bool, vehicle_delays, tick_s: float) -> PidGains:
     """The margin-constrained, fastest PID of the module docstring."""
     if discrete:
@@ -103,15 +91,13 @@ def tune_pid(dp: DesignPoint, cfg: PidConfig, discrete: bool, vehicle_delays, ti
     for kp in kp0 * np.logspace(-0.3, 1.3, 32):
         for kd in inertia * np.logspace(-0.5, 1.5, 32):
             ki = cfg.integral_ratio * kp * kp / kd
-            K = np.array([ki, kp, kd])
-            ok, _gm_ok, pm, wc = loop_margins(A, B, K, dt, cfg.gain_margin_db)
-            if not ok:
+            m = margins(A, B, _row(A, [ki, kp, kd]), dt)
+            if not m["stable"] or not np.isfinite(m["pm_deg"]):
                 continue
-            g_up, g_dn = _gain_limit(A, B, K, dt, up=True), _gain_limit(A, B, K, dt, up=False)
             # the most robust PID: the worst of the three margins, each against a classical target
-            score = min(pm / 45.0, g_up / 6.0, g_dn / 6.0)
+            score = min(m["pm_deg"] / 45.0, m["gm_up_db"] / 6.0, m["gm_down_db"] / 6.0)
             if best is None or score > best[0]:
-                best = (score, kp, ki, kd, pm, wc, g_up, g_dn)
+                best = (score, kp, ki, kd, m["pm_deg"], m["wc_rad_s"], m["gm_up_db"], m["gm_down_db"])
     if best is None or best[4] < cfg.phase_margin_deg or min(best[6], best[7]) < cfg.gain_margin_db:
         found = "none stable" if best is None else f"best PM {best[4]:.1f} deg, GM +{best[6]:.1f}/-{best[7]:.1f} dB"
         raise ValueError(
@@ -120,23 +106,6 @@ def tune_pid(dp: DesignPoint, cfg: PidConfig, discrete: bool, vehicle_delays, ti
         )
     _score, kp, ki, kd, pm, wc, g_up, g_dn = best
     return PidGains(kp, ki, kd, (g_up, g_dn, pm, wc, math.radians(pm) / wc if wc > 0 else 0.0))
-
-
-def _gain_limit(A, B, K, dt, up: bool) -> float:
-    """The largest gain factor (up) or the largest reduction (down, as a factor > 1) that keeps the loop
-    stable, dB (bisection on the closed-loop eigenvalues)."""
-    n = A.shape[0]
-    Kf = np.zeros((1, n))
-    Kf[0, : K.size] = K
-    lo, hi = 0.0, 40.0  # dB
-    for _ in range(30):
-        mid = 0.5 * (lo + hi)
-        g = 10 ** ((mid if up else -mid) / 20.0)
-        if _stable(A - g * B @ Kf, dt):
-            lo = mid
-        else:
-            hi = mid
-    return lo
 
 
 class PidLaw:

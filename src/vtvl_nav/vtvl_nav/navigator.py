@@ -247,6 +247,25 @@ class Navigator:
         self._hist: deque[tuple[float, np.ndarray, np.ndarray]] = deque()
         self._last_t_s = 0.0
 
+    def start_in_flight(self, t_s: float, p_n, v_n, q_nb, accel_bias_b, gyro_bias_b, P_common: np.ndarray) -> None:
+        """Skip the pad: initialise the core with a given state and covariance (common coordinates) at
+        ``t_s`` and fly (scenarios that start in the air, e.g. the upside-down burns, where there is no pad
+        to align on; the caller states the initial error through ``P_common``)."""
+        self.core.initialize(
+            np.asarray(p_n, dtype=float),
+            np.asarray(v_n, dtype=float),
+            np.asarray(q_nb, dtype=float),
+            np.asarray(accel_bias_b, dtype=float),
+            np.asarray(gyro_bias_b, dtype=float),
+            np.asarray(P_common, dtype=float),
+        )
+        self.initialized = True
+        self.mode = "flight"
+        self.liftoff_t_s = float(t_s)
+        self._t_state = float(t_s)
+        self._omega_b = np.zeros(3)
+        self._remember()
+
     # ------------------------------------------------------------------------------------------------------
     def step(self, tick: Tick) -> NavState:
         """Process the samples of one tick (stamped in ``(t_{k-1}, t_k]``) and return the estimate at ``t_k``.

@@ -68,6 +68,7 @@ def run_in_process(
     config_dir: Path | None = None,
     keep_outputs: bool = False,
     on_tick: Callable[[Any], None] | None = None,
+    initial_state: dict[str, Any] | None = None,
 ) -> InProcessResult:
     """Fly one flight in this process.
 
@@ -83,8 +84,12 @@ def run_in_process(
         Keep every TickOutput (memory!) in the result.
     on_tick : callable, optional
         Called with each tick's output (progress, custom logging).
+    initial_state : dict, optional
+        Keyword arguments of :meth:`vtvl_sim.plant.Plant.set_state` (a start in the air).
     """
     plant = Plant.from_config(vehicle, Path(config_dir or Path.cwd()), seed)
+    if initial_state is not None:
+        plant.set_state(**initial_state)
     summary = FlightSummary(vehicle)
     ts, ps, vs, qs, ws, outs = [], [], [], [], [], []
     wall0 = time.perf_counter()
@@ -136,11 +141,15 @@ class ClosedLoop:
         ``run_sil.py`` uses).
     control_overrides : dict, optional
         ``ControlConfig`` keys, as ``--control-set``.
+    nav_start : dict, optional
+        Keyword arguments of :meth:`vtvl_nav.navigator.Navigator.start_in_flight` (a start in the air).
     config_dir : Path, optional
         Folder the motor paths are relative to.
     """
 
-    def __init__(self, vehicle, nav: str, controller: str, nav_cfg=None, control_overrides=None, config_dir=None):
+    def __init__(
+        self, vehicle, nav: str, controller: str, nav_cfg=None, control_overrides=None, config_dir=None, nav_start=None
+    ):
         from vtvl_bringup.campaign.nav import NodeTicks
         from vtvl_bringup.campaign.nav_eval import make_core
         from vtvl_bringup.launch.nav_tuning import nav_config
@@ -155,6 +164,8 @@ class ClosedLoop:
         self.nav_cfg = nav_cfg if nav_cfg is not None else nav_config(vehicle)
         self.navigator = None if nav == "truth" else Navigator(self.nav_cfg, make_core(nav, self.nav_cfg))
         self.ticks = None if nav == "truth" else NodeTicks(self.nav_cfg, vehicle)
+        if nav_start is not None and self.navigator is not None:  # a start in the air: no pad alignment
+            self.navigator.start_in_flight(**nav_start)
         cfg = from_flat(ControlConfig, {"controller": controller, **(control_overrides or {})}, source="control")
         self.loop = make_loop(controller, VehicleDesign.from_config(vehicle, Path(config_dir or Path.cwd())), cfg)
         self.tick_ns = round(vehicle.integration.tick_s * 1e9)
