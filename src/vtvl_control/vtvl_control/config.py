@@ -88,6 +88,14 @@ class LoopConfig:
     velocity_gain_1_s: float = spec(0.8, "1/s", 0.0, 100.0, "cascade: horizontal acceleration per m/s of error")
     velocity_integral_1_s2: float = spec(0.1, "1/s^2", 0.0, 100.0, "cascade: integral gain of the velocity loop")
     max_tilt_cmd_rad: float = spec(0.15, "rad", 0.0, 1.5, "cascade: largest commanded tilt")
+    max_error_rad: float = spec(
+        0.25,
+        "rad",
+        0.01,
+        3.2,
+        "largest attitude error a law sees: a farther setpoint is replaced by the attitude this far along the "
+        "way to it (large-angle slews, e.g. righting an inverted vehicle; docs/control.md)",
+    )
 
 
 @dataclass(frozen=True)

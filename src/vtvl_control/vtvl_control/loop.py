@@ -15,6 +15,11 @@ the in-process runner alike. Per tick:
 * **cascade** — a ``velocity`` or ``acceleration`` setpoint is turned into an attitude setpoint
   (PI on the horizontal velocity → horizontal acceleration → thrust direction, tilt limited) for the
   attitude laws; the velocity laws (Second Model) take the velocity setpoint themselves;
+* **large errors** — an attitude setpoint farther than ``loop.max_error_rad`` from the current attitude
+  is replaced by the attitude that far along the shortest rotation toward it (the error's rotation vector
+  clamped): the linear laws see at most the error they were designed for and slew at the rate their
+  gains balance it with, instead of arriving with a rate the delayed, saturated gimbal cannot stop; the
+  error integrals are held meanwhile;
 * **limits** — before ignition and whenever the gimbal has no authority (coast, the landing motor's
   ignition delay) ``u_x = u_y = 0`` and the law's integrators are held; ``|(u_x, u_y)|`` is limited to the
   authority ``T sin(limit) l`` keeping its direction (as the plant does, eq. 22); ``|u_z|`` to the wheel's
@@ -31,7 +36,7 @@ from collections import Counter
 
 import numpy as np
 
-from vtvl_common.quaternion import rotate_inv
+from vtvl_common.quaternion import conj, exp_rotvec, log_rotvec, mul, rotate_inv
 
 from .config import LoopConfig
 from .design import VehicleDesign
@@ -118,6 +123,22 @@ class ControlLoop:
             "attitude", cascade_attitude(a, c.max_tilt_cmd_rad), sp.omega_d, sp.v_n, sp.a_n, sp.landing_ignition_s
         )
 
+    def _clamp_error(self, nav: NavInput, sp: Setpoint) -> tuple[Setpoint, bool]:
+        """The setpoint with its attitude error clamped to ``loop.max_error_rad`` (module docstring)."""
+        if sp.mode != "attitude":
+            return sp, False
+        q = np.asarray(nav.q_nb, dtype=float)
+        q_e = mul(conj(np.asarray(sp.q_nd, dtype=float)), q)
+        if q_e[0] < 0:
+            q_e = -q_e
+        r = log_rotvec(q_e)
+        ang = float(np.linalg.norm(r))
+        lim = self.cfg.max_error_rad
+        if ang <= lim:
+            return sp, False
+        q_nd = mul(q, conj(exp_rotvec(r * (lim / ang))))
+        return Setpoint(sp.mode, q_nd, sp.omega_d, sp.v_n, sp.a_n, sp.landing_ignition_s), True
+
     def step(self, nav: NavInput, sp: Setpoint | None) -> Command:
         status = "ok"
         if sp is None:
@@ -137,6 +158,9 @@ class ControlLoop:
             self.law.reset()  # ignition: start from clean integrators (the pad hold wound nothing up)
         self._was_powered = ctx.powered
         sp_att = self._attitude_setpoint(nav, sp, ctx.powered)
+        sp_att, clamped = self._clamp_error(nav, sp_att)
+        if clamped:
+            self.counters["clamped_ticks"] += 1
         law, fallback_used = self.law, False
         t0 = time.perf_counter()
         try:
@@ -161,9 +185,9 @@ class ControlLoop:
                     u = np.zeros(3)
         self.compute_s.append(dt)
         out, saturated = self.limit(u, ctx, nav)
-        self.law.applied(out, ctx, saturated)
+        self.law.applied(out, ctx, saturated or clamped)
         if fallback_used and self.fallback is not None:
-            self.fallback.applied(out, ctx, saturated)
+            self.fallback.applied(out, ctx, saturated or clamped)
         if saturated:
             self.counters["saturated_ticks"] += 1
         return Command(nav.t_s, out, status, law.name, saturated, fallback_used, dt, dict(self.counters))

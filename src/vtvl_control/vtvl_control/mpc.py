@@ -148,7 +148,9 @@ class MpcLaw:
         lu = []
         for k in range(N):
             a = float(auth[k])
-            lu.append([a, a, math.sqrt(2) * a, math.sqrt(2) * a, wheel])
+            # no authority: u_x = u_y = 0 by the box rows alone (the diagonal rows would be degenerate copies)
+            diag = math.sqrt(2) * a if a > 1e-9 else math.inf
+            lu.append([a, a, diag, diag, wheel])
         ub_u = np.array(lu).ravel()
         pe = self.Phi[self._sel] @ z0
         inf = np.full(2 * N, np.inf)

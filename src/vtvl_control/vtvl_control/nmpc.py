@@ -156,7 +156,12 @@ class NmpcLaw:
         else:
             opts = {
                 "qpsol": "qrqp",
-                "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+                "qpsol_options": {
+                    "print_iter": False,
+                    "print_header": False,
+                    "error_on_fail": False,
+                    "max_iter": 100,
+                },
                 "max_iter": self.cfg.max_iter,
                 "print_header": False,
                 "print_iteration": False,
@@ -203,6 +208,15 @@ class NmpcLaw:
             dt_j = [(D + j + 0.5) * self.tick_s for j in range(nu)]
             auth = np.array([self.design.point(ctx.t_ascent_s + s, ctx.t_landing_s + s).authority_nm for s in dt_j])
         q_nd = np.asarray(sp.q_nd if sp.mode == "attitude" else IDENTITY, dtype=float)
+        # no authority (coast, burnout inside the horizon): u_x = u_y = 0 by bounds, not by the circle
+        # u² ≤ 0, whose gradient vanishes there (a degenerate constraint the QP solver crawls through)
+        none = auth <= 1e-9
+        lbx, ubx = self._lbx.copy(), self._ubx.copy()
+        off = _NX * (N + 1)
+        for j in np.nonzero(none)[0]:
+            lbx[off + 3 * j : off + 3 * j + 2] = 0.0
+            ubx[off + 3 * j : off + 3 * j + 2] = 0.0
+        auth = np.where(none, 1.0, auth)
         p = np.concatenate([x0, self.committed.T.ravel(), q_nd, np.asarray(sp.omega_d, dtype=float), auth, pm])
         if self._w0 is None:
             w0 = np.concatenate([np.tile(x0, N + 1), np.zeros(3 * nu)])
@@ -213,7 +227,7 @@ class NmpcLaw:
             X[0] = x0
             Uo = np.vstack([Uo[1:], Uo[-1:]])
             w0 = np.concatenate([X.ravel(), Uo.ravel()])
-        args = {"x0": w0, "p": p, "lbx": self._lbx, "ubx": self._ubx, "lbg": self._lbg, "ubg": self._ubg}
+        args = {"x0": w0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": self._lbg, "ubg": self._ubg}
         if self._lam_g is not None:
             args["lam_g0"] = self._lam_g
         sol = self.solver(**args)
