@@ -1,7 +1,11 @@
 #!/usr/bin/env python3
-"""Print real-time factors: the plant in-process, and ballistic flights through the node graph.
+"""Print real-time factors and compute times: the plant in-process, the nav cores, every controller
+(compute per tick p50/p99/max and the in-process real-time factor of a windy flight with the RIEKF), and
+flights through the node graph.
 
-Targets (issue 2): plant alone >= 100x real time on one core; a ballistic graph run >= 5x.
+Targets: plant alone >= 100x real time on one core; a ballistic graph run >= 5x; NMPC p99 <= 20 ms per tick
+(target 10 ms), linear MPC p99 <= 2 ms (target 1 ms); in-process flight with the RIEKF and an LQR or PID
+>= 50x; the graph with nav and control in the loop >= 5x.
 """
 
 from __future__ import annotations
@@ -21,7 +25,8 @@ from vtvl_bringup.report import bench  # noqa: E402
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=3, help="timed runs per case")
-    ap.add_argument("--plant-only", action="store_true", help="plant and nav cores only, no graph runs")
+    ap.add_argument("--plant-only", action="store_true", help="plant, nav and control cores only, no graph runs")
+    ap.add_argument("--controllers", default="all", help="comma-separated controller names, or 'all'")
     a = ap.parse_args()
     p = bench.plant_rtf(repeat=max(a.repeat, 3))
     print(
@@ -41,9 +46,23 @@ def main() -> int:
             f"{b['position_update_us']:6.1f} us/position update, {b['tick_flight_us']:6.1f} us/flight tick, "
             f"{b['tick_us']:6.1f} us/pad tick   [target <= 1000 us per 20 ms tick]"
         )
+    from vtvl_control.registry import CONTROLLERS
+
+    names = [c for c in CONTROLLERS if c != "none"] if a.controllers == "all" else a.controllers.split(",")
+    for name in names:
+        c = bench.controller_bench(name)
+        target = {"nmpc": "   [p99 <= 20 ms, target 10]", "mpc_d": "   [p99 <= 2 ms]", "mpc_d_td": "   [p99 <= 2 ms]"}
+        rtf_t = "   [>= 50x]" if name.startswith(("lqr", "pid", "vlqr")) else ""
+        print(
+            f"control {name:13s}: {c['p50_ms']:7.3f} / {c['p99_ms']:7.3f} / {c['max_ms']:7.3f} ms per tick "
+            f"(p50/p99/max){target.get(name, '')}; flight with riekf in-process {c['rtf']:6.1f}x{rtf_t}"
+            + (f"; {c['fallbacks']} fallbacks" if c["fallbacks"] else "")
+        )
     if a.plant_only:
         return 0
     for label, ctrl, rec, nav in (
+        ("graph, sim + riekf + lqr_d_td", "lqr_d_td", True, "riekf"),
+        ("graph, sim + truth + lqr_d_td", "lqr_d_td", True, "truth"),
         ("graph, sim + recorder        ", "none", True, "none"),
         ("graph, sim + open_loop + rec.", "open_loop", True, "none"),
         ("graph, sim + riekf + rec.    ", "none", True, "riekf"),

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Monte Carlo navigation campaign on the in-process plant (no DDS): accuracy and NEES consistency per filter.
 
-scripts/nav_campaign.py [--seeds N | --seed-list S ...] [--first-seed S] [--scenario NAME ...]
+scripts/nav_campaign.py [--runs N | --seed-list S ...] [--first-seed S] [--scenario NAME ...]
                         [--filter riekf|ekf|both] [--workers N | --scheduler ADDRESS|local]
                         [--set key=value ...] [--out DIR] [--no-series]
 
@@ -39,7 +39,7 @@ def _kv(text: str):
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     s = ap.add_mutually_exclusive_group()
-    s.add_argument("--seeds", type=int, default=50, help="number of seeds (default 50)")
+    s.add_argument("--runs", "--seeds", dest="seeds", type=int, default=50, help="number of runs (seeds; default 50)")
     s.add_argument("--seed-list", type=int, nargs="+", default=None)
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--scenario", nargs="+", default=list(campaign.SCENARIOS), choices=list(campaign.SCENARIOS))

@@ -31,8 +31,13 @@ class LqrConfig:
     schedule_qbar_points: int = spec(6, "-", 1, 50, "dynamic-pressure grid points, 0 to 1.3 x the nominal max")
     schedule_q_max: float = spec(0.7, "-", 0.0, 0.9, "q_i, q_j grid half-range (eq. 109)")
     schedule_q_step: float = spec(0.35, "-", 0.01, 0.9, "q_i, q_j grid step (eq. 109: 0.1; docs/control.md)")
-    observer_pole_scale: float = spec(
-        3.0, "-", 1.0, 20.0, "Luenberger observer poles this many times faster than the regulator's (Pade states)"
+    pade_observer_noise_ratio: float = spec(
+        1e8,
+        "-",
+        1e-8,
+        1e12,
+        "Pade-state observer: measurement / process noise ratio of its Kalman gain (large: the Pade filter "
+        "runs on the commands alone; docs/control.md)",
     )
 
 

@@ -7,9 +7,9 @@ the models of :mod:`vtvl_control.models`; nothing here solves a Riccati equation
 * **continuous** (``lqr``): the gain of the continuous model, applied at the tick (as the paper did).
 * **discrete** (``dlqr``): the zero-order-hold model at the tick ``Tc``.
 * **time-delay approximating**, continuous: each input channel through a Padé approximation of its mean
-  delay; the Padé states are not measured, so a Luenberger observer (the stationary Kalman gain of
-  ``dlqe`` on the Padé-augmented model, discretised at ``Tc``: the paper's §6.1 and §8) estimates them
-  from the measured attitude and rate and the commands sent.
+  delay; the Padé states are not measured, so a reduced-order Luenberger observer (gain: the stationary
+  Kalman gain of ``dlqe`` on the Padé part of the model sampled at ``Tc``: the paper's §6.1 and §8)
+  estimates them from how the measured attitude and rate moved over the last tick and the command sent.
 * **time-delay approximating**, discrete: the exact delays (gimbal 3 ticks, wheel half a tick) as command
   history states, which the controller knows exactly (it remembers what it sent, after the loop's limits).
 * **gain scheduled**: gains precomputed on a grid of thrust (eq. 108, over the loaded motor's range),
@@ -37,7 +37,7 @@ from .config import LqrConfig
 from .design import DesignPoint, VehicleDesign
 from .errors import error_quaternion, error_vector, roll_free
 from .interface import Context, NavInput, Setpoint
-from .models import attitude_model, delays_of, discretize_delayed, pade_augment, velocity_model
+from .models import ATT, attitude_model, delays_of, discretize_delayed, pade_augment, velocity_model
 
 __all__ = ["LqrVariant", "LqrLaw", "design_gain"]
 
@@ -115,13 +115,19 @@ def design_gain(
     na = aug.nstates
     K, _S, _E = ct.lqr(aug.A, aug.B, _pad(Q, na), R)
     sd = ct.sample_system(aug, tick_s, "zoh")
-    # Luenberger observer of the Padé states: the stationary Kalman gain (dlqe) with process noise on the
-    # Padé states (unmodelled delay dynamics) and small measurement noise on the measured plant states
-    G = np.zeros((na, na - n))
-    G[n:, :] = np.eye(na - n)
-    C = np.hstack([np.eye(n), np.zeros((n, na - n))])
-    L, _P, _Eo = ct.dlqe(sd.A, G, C, np.eye(na - n), 1e-4 * np.eye(n))
-    return Gain(np.asarray(K), n, np.asarray(sd.A), np.asarray(sd.B), np.asarray(L))
+    Ad = np.asarray(sd.A)
+    # reduced-order Luenberger observer of the Padé states p (the plant states are measured): over a tick
+    # the measured part evolves as x+ = A_xx x + A_xp p + B_x u, so y = x+ − A_xx x − B_x u = A_xp p is a
+    # measurement of p; rows of the error and rate states (the error integral is the controller's own sum,
+    # not the model's). Gain: the stationary Kalman gain (control.dlqe) of p+ = A_pp p + w, y = C p + v with
+    # cov(v)/cov(w) = lqr.pade_observer_noise_ratio. Measured (docs/control.md): the Padé states are a
+    # deterministic function of the commands, and the measured response carries the plant's exact delay,
+    # not the Padé one, so correcting them makes the loop worse (1e-4: 1 run in 6 lost; 1e-2 to 1e4: most);
+    # the default 1e8 runs the Padé filter on the commands (worst of 6 windy runs 1.6 deg).
+    rows = list(range(ATT.E.start, ATT.W.stop))
+    C = Ad[np.ix_(rows, range(n, na))]
+    L, _P, _Eo = ct.dlqe(Ad[n:, n:], np.eye(na - n), C, np.eye(na - n), cfg.pade_observer_noise_ratio * np.eye(len(rows)))
+    return Gain(np.asarray(K), n, Ad, np.asarray(sd.B), np.asarray(L))
 
 
 _SCHEDULES: dict = {}
@@ -225,7 +231,7 @@ class LqrLaw:
         self.history = np.zeros(self.gain.K.shape[1] - self.n_plant)  # command history or Padé estimates
         self._last_e = np.zeros(3)
         self._integrated = False
-        self._z_pred: np.ndarray | None = None
+        self._obs: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # -- the feedback vector ------------------------------------------------------------------------------
     def _error(self, nav: NavInput, sp: Setpoint) -> np.ndarray:
@@ -265,8 +271,19 @@ class LqrLaw:
         x = np.concatenate([self.integral, e, w_err])
         if self.variant.velocity:
             x = np.concatenate([x, v_err])
+        if self.variant.delay and not self.variant.discrete and self._obs is not None:
+            self.history = self._observe(x)
         self._x_plant = x
         return np.concatenate([x, self.history])
+
+    def _observe(self, x_now: np.ndarray) -> np.ndarray:
+        """Padé-state estimate for this tick from the last tick's state, command and estimate."""
+        g, n = self.gain, self.n_plant
+        x0, u0, p0 = self._obs
+        rows = list(range(ATT.E.start, ATT.W.stop))
+        y = (x_now - g.Ad[:n, :n] @ x0 - g.Bd[:n] @ u0)[rows]
+        innov = y - g.Ad[np.ix_(rows, range(n, g.Ad.shape[0]))] @ p0
+        return g.Ad[n:, n:] @ p0 + g.Ad[n:, :n] @ x0 + g.Bd[n:] @ u0 + g.L @ innov
 
     def applied(self, u: np.ndarray, ctx: Context, saturated: bool) -> None:
         if saturated and self._integrated:  # conditional integration: hold the integral while saturated
@@ -277,9 +294,5 @@ class LqrLaw:
             m = 3
             self.history = np.concatenate([u, self.history[: self.history.size - m]])
             return
-        g = self.gain  # Padé states: predictor-form observer z+ = Ad z + Bd u + L (x - C z)
-        n = self.n_plant
-        z_pred = self._z_pred if self._z_pred is not None else np.concatenate([self._x_plant, self.history])
-        innov = self._x_plant - z_pred[:n]
-        self._z_pred = g.Ad @ z_pred + g.Bd @ u + g.L @ innov
-        self.history = self._z_pred[n:]
+        # Padé states: remember this tick's state, command and estimate; the next tick's measurement corrects
+        self._obs = (self._x_plant.copy(), np.asarray(u, dtype=float).copy(), self.history.copy())

@@ -44,8 +44,33 @@ def plant_rtf(repeat: int = 5, aero: bool = True) -> dict[str, float]:
     }
 
 
+def controller_bench(name: str, nav: str = "riekf", seed: int = 1) -> dict[str, float]:
+    """One windy flight (2 m/s, turbulence 0.2 m/s) in-process with ``nav`` and the controller ``name`` in the
+    loop, pad to the end of the flight: the law's compute per tick (p50/p99/max, ms, over the powered
+    ticks) and the whole flight's real-time factor (plant + nav + control; law construction excluded)."""
+    from vtvl_bringup.campaign.runner import ClosedLoop, run_in_process
+    from vtvl_common.params import from_flat, load_params_file
+
+    flat = load_params_file(paths.default_vehicle_config(), "vtvl_sim")
+    flat.update({"wind.speed_m_s": 2.0, "wind.turbulence_intensity_m_s": 0.2, "integration.max_time_s": 8.0})
+    v = from_flat(VehicleConfig, flat, source="bench")
+    cl = ClosedLoop(v, nav, name, config_dir=paths.config_dir())
+    t0 = time.perf_counter()
+    res = run_in_process(v, seed, cl, config_dir=paths.config_dir())
+    wall = time.perf_counter() - t0
+    t_ign, burn = v.integration.pad_hold_s, 3.4
+    ms = np.array([c.compute_s * 1e3 for c in cl.commands if t_ign <= c.t_s <= t_ign + burn])
+    return {
+        "p50_ms": float(np.percentile(ms, 50)),
+        "p99_ms": float(np.percentile(ms, 99)),
+        "max_ms": float(ms.max()),
+        "rtf": float(res.t_s[-1] / wall),
+        "fallbacks": int(cl.loop.counters.get("fallback", 0)),
+    }
+
+
 def graph_rtf(controller: str = "none", record: bool = True, repeat: int = 3, nav: str = "none") -> dict[str, float]:
-    """A ballistic flight through the graph (separate processes over DDS)."""
+    """A flight through the graph (separate processes over DDS)."""
     loop, total = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeat):
