@@ -49,3 +49,34 @@ def _nav_cfg(prep):
     from vtvl_nav.config import NavConfig
 
     return from_flat(NavConfig, prep.params["vtvl_nav"], source="params")
+
+
+SHORT = {"integration.max_time_s": 3.0, "wind.speed_m_s": 1.0, "wind.turbulence_intensity_m_s": 0.2}
+
+
+@pytest.mark.parametrize("controller", ["pid_d_td", "mpc_d_td", "nmpc", "vtvl_control.examples:PdLaw"])
+def test_every_family_node_flies_in_lockstep(tmp_path, controller):
+    """Each family's executable (and a plug-in law) answers every tick: no lockstep fault, one command and
+    one status per tick, and the graph's truth equals the in-process runner's."""
+    opts = sil.SilOptions(
+        run_dir=tmp_path / "c", progress=False, seed=1, overrides=SHORT, controller=controller, nav="truth"
+    )
+    rc, s = sil.run(opts)
+    assert rc == 0, sil.format_summary(s)
+    assert not s["faults"], s["faults"]
+    counts = bagmod.message_counts(s["bag"])
+    assert counts["/control/cmd"] == s["published"]["/clock"] == counts["/control/status"]
+    prep = sil.prepare(sil.SilOptions(seed=1, overrides=SHORT, controller=controller, nav="truth"))
+    res = run_in_process(prep.vehicle, 1, ClosedLoop(prep.vehicle, "truth", controller))
+    odo = bagmod.odometry_arrays(s["bag"])
+    np.testing.assert_array_equal(odo["q_nb"], res.q_nb)
+
+
+def test_bad_controller_choices_are_refused_before_anything_starts(tmp_path):
+    for kw, match in (
+        ({"controller": "lqr_typo", "nav": "truth"}, "unknown controller"),
+        ({"controller": "lqr_d_td"}, "--nav"),
+        ({"controller": "no.such.module:Law", "nav": "truth"}, "cannot load controller"),
+    ):
+        rc, s = sil.run(sil.SilOptions(run_dir=tmp_path / "bad", progress=False, **kw))
+        assert rc == sil.EXIT_CONFIG and match in s["error"], s

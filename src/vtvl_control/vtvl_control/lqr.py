@@ -126,7 +126,9 @@ def design_gain(
     # the default 1e8 runs the Padé filter on the commands (worst of 6 windy runs 1.6 deg).
     rows = list(range(ATT.E.start, ATT.W.stop))
     C = Ad[np.ix_(rows, range(n, na))]
-    L, _P, _Eo = ct.dlqe(Ad[n:, n:], np.eye(na - n), C, np.eye(na - n), cfg.pade_observer_noise_ratio * np.eye(len(rows)))
+    L, _P, _Eo = ct.dlqe(
+        Ad[n:, n:], np.eye(na - n), C, np.eye(na - n), cfg.pade_observer_noise_ratio * np.eye(len(rows))
+    )
     return Gain(np.asarray(K), n, Ad, np.asarray(sd.B), np.asarray(L))
 
 
