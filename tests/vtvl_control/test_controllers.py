@@ -135,3 +135,25 @@ def test_registry_names():
     assert family_of("mypkg.mod:Law") == "plugin"
     with pytest.raises(ValueError, match="unknown controller"):
         family_of("lqr_typo")
+
+
+def test_degraded_nav_keeps_flying_and_says_so(loop):
+    nav = _nav(q_nb=from_axis_angle(np.array([1.0, 0, 0]), 0.03))
+    nav.degraded = True
+    cmd = loop.step(nav, None)
+    assert cmd.status in ("nav_degraded", "no_setpoint") and np.all(np.isfinite(cmd.moment_b_nm))
+    cmd = loop.step(nav, Setpoint())
+    assert cmd.status == "nav_degraded" and cmd.moment_b_nm[0] < 0  # still pushing the tilt back
+
+
+def test_large_errors_are_clamped_and_hold_the_integral(loop):
+    """An inverted vehicle: the law sees at most loop.max_error_rad of error (the clamp counts), and the
+    command is the one for the clamped error, not a saturated push toward a 180 deg target."""
+    inv = _nav(q_nb=from_axis_angle(np.array([1.0, 0, 0]), math.pi - 0.01))
+    before = loop.counters.get("clamped_ticks", 0)
+    cmd = loop.step(inv, Setpoint())
+    assert loop.counters["clamped_ticks"] == before + 1
+    small = _nav(q_nb=from_axis_angle(np.array([1.0, 0, 0]), loop.cfg.max_error_rad))
+    loop.law.reset()
+    ref = loop.step(small, Setpoint())
+    assert cmd.moment_b_nm[0] == pytest.approx(ref.moment_b_nm[0], rel=0.05)
