@@ -58,11 +58,11 @@ def test_dispersions_are_per_seed_and_leave_the_controller_on_the_nominal_vehicl
     assert a["disturbance.start_s"] == pytest.approx(nominal["integration.pad_hold_s"] + d.kick_delay_s)
 
 
-@pytest.mark.parametrize("scenario", ["upside_down", "upside_down_rolled"])
-def test_lqr_rights_an_inverted_vehicle_within_the_burn(scenario):
+@pytest.mark.parametrize("scenario,nav", [("upside_down", "truth"), ("upside_down_rolled", "riekf")])
+def test_lqr_rights_an_inverted_vehicle_within_the_burn(scenario, nav):
     """The paper's failed cases: from inverted (and rolled 90°) at rest in the air, the delay-approximating
-    LQR ends the burn upright."""
-    r = C.run_one(C.CompareSpec("lqr_d_td", 0, "truth", scenario))
+    LQR ends the burn upright (with the RIEKF started in flight from the truth with the stated error)."""
+    r = C.run_one(C.CompareSpec("lqr_d_td", 0, nav, scenario))
     assert r["tilt_deg"][0] > 179.0
     assert r["righted"] and r["time_to_right_s"] is not None and r["time_to_right_s"] < 3.4
 

@@ -355,7 +355,8 @@ class Navigator:
                 self._declare_liftoff()
             return 1, above
         dt = t - self._t_state
-        g0, a0 = self._last_imu
+        # the first sample after a start in flight has no predecessor: hold it over the interval
+        g0, a0 = self._last_imu if self._last_imu is not None else (gyro, accel)
         self.core.predict(dt, 0.5 * (g0 + gyro), 0.5 * (a0 + accel))  # trapezoid over (t_state, t]
         self._t_state = t
         self._last_imu = (gyro, accel)

@@ -414,7 +414,7 @@ def velocity_table(agg: dict[str, Any]) -> tuple[str, list[list[str]]]:
     md = ["| statistic | component | " + " | ".join(names) + " |", "|---|---|" + "---|" * len(names)]
     rows = [["statistic", "component", *names]]
     for stat in ("mean", "variance", "maximum"):
-        for i, comp in enumerate(("|v_x| m/s", "|v_y| m/s")):
+        for i, comp in enumerate(("abs v_x m/s", "abs v_y m/s")):
             vals = [agg[n]["velocity"][stat][i] for n in names]
             md.append(f"| {stat if i == 0 else ''} | {comp} | " + " | ".join(_f(v) for v in vals) + " |")
             rows.append([stat, comp, *[repr(v) for v in vals]])
@@ -431,7 +431,7 @@ def controller_table(agg: dict[str, Any]) -> tuple[str, list[list[str]]]:
         "max tilt deg",
         "mean tilt deg",
         "max AoA deg",
-        "max |v_xy| at burnout m/s",
+        "max v_xy at burnout m/s",
         "time to right max s",
         "wind limit m/s",
         "GM up/down dB",
