@@ -157,3 +157,37 @@ def test_large_errors_are_clamped_and_hold_the_integral(loop):
     loop.law.reset()
     ref = loop.step(small, Setpoint())
     assert cmd.moment_b_nm[0] == pytest.approx(ref.moment_b_nm[0], rel=0.05)
+
+
+def test_deadline_applies_only_in_realtime_mode():
+    """A law slower than the deadline: in lockstep it is waited for (the trajectory must not depend on the
+    machine); with loop.realtime the fallback answers and the miss is counted."""
+    import time as _time
+    from dataclasses import replace
+
+    from vtvl_control.loop import ControlLoop
+
+    v = _vehicle()
+    design = VehicleDesign(v, *_motors(v))
+    base = make_loop("lqr_d_td", design, ControlConfig())
+
+    class Slow:
+        name = "slow"
+
+        def reset(self):
+            pass
+
+        def step(self, nav, sp, ctx):
+            _time.sleep(0.03)
+            return np.array([-0.01, 0.0, 0.0])
+
+        def applied(self, u, ctx, saturated):
+            pass
+
+    nav = _nav(q_nb=from_axis_angle(np.array([1.0, 0, 0]), 0.02))
+    lockstep = ControlLoop(replace(base.cfg, deadline_s=0.01), design, Slow(), base.fallback)
+    cmd = lockstep.step(nav, Setpoint())
+    assert not cmd.fallback and cmd.moment_b_nm[0] == pytest.approx(-0.01)
+    rt = ControlLoop(replace(base.cfg, deadline_s=0.01, realtime=True), design, Slow(), base.fallback)
+    cmd = rt.step(nav, Setpoint())
+    assert cmd.fallback and rt.counters["deadline_misses"] == 1

@@ -142,9 +142,9 @@ def prepare(opts: SilOptions) -> Prepared:
         )
     ctrl_flat: dict[str, Any] = {}
     if is_feedback(opts.controller):
-        ctrl = from_flat(
-            ControlConfig, {"controller": opts.controller, **opts.control_overrides}, source="--control-set"
-        )
+        # the wall-clock deadline of the control loop applies in free-running mode only (lockstep: never)
+        flat_ctrl = {"controller": opts.controller, "loop.realtime": opts.realtime, **opts.control_overrides}
+        ctrl = from_flat(ControlConfig, flat_ctrl, source="--control-set")
         try:  # build the law now: a bad name or an unusable design fails before any process starts
             from vtvl_control.design import VehicleDesign
 
