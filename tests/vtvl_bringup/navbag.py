@@ -22,6 +22,7 @@ from vtvl_common.geodesy import enu_to_geodetic
 from vtvl_common.lockstep import ExactSync
 from vtvl_common.params import flatten, params_yaml
 from vtvl_common.ros import conversions as cv
+from vtvl_common.verdict import END_EVENT
 from vtvl_nav.gnss import gnss_sample
 from vtvl_nav.outputs import odom_covariances
 from vtvl_nav.ticks import TickAssembler
@@ -92,7 +93,7 @@ def node_ticks(msg_stream, nav):
             sync.add(topic.rsplit("/", 1)[1], cv.stamp_ns(m.header.stamp), m)
         elif topic == "/vehicle/events":
             for t_ns, name, _msg, _v in cv.event_fields(m):
-                if name in ("touchdown", "timeout"):
+                if name == END_EVENT:
                     asm.end_at(t_ns)
         out.extend(asm.ready())
     return out

@@ -37,7 +37,7 @@ def test_one_or_two_workers_give_identical_results():
     # different seeds are different flights (the seed is the run's, not the worker's)
     r3, r4 = one["runs"][0]["filters"]["riekf"]["flight"], one["runs"][1]["filters"]["riekf"]["flight"]
     assert r3["att_rms_deg"] != r4["att_rms_deg"]
-    assert all(r["end_event"] == "timeout" for r in one["runs"])
+    assert all(r["end_reason"] == "timeout" for r in one["runs"])
 
 
 def test_dask_executor_gives_the_same_results():

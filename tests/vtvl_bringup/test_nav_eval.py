@@ -112,7 +112,7 @@ def test_evaluate_bag_table_and_plots(gnss_flight, tmp_path):
     bag = write_bag(tmp_path / "run", ticks, nav)
     res = NE.evaluate_bag(bag, ["riekf", "ekf"])
     lift = next(e.t_s for e in res.events if e.name == "liftoff")
-    end = next(e.t_s for e in res.events if e.name == "timeout")
+    end = next(e.t_s for e in res.events if e.name == "flight_end")
     assert res.window == (pytest.approx(lift), pytest.approx(end))
     fe = res.filters["riekf"]
     # the flight metrics are those of the errors at the ticks after liftoff (independent recomputation)

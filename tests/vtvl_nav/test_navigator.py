@@ -231,7 +231,9 @@ def _nees_runs(seeds, vcfg, cfg):
         fl = fly(seed, vcfg)
         _, states = _run(fl.ticks, cfg)
         e = _errors(fl, states)
-        k = [i for i, s in enumerate(states) if s.mode == "flight"]
+        # airborne: up to the first ground contact (the legs' impact saturates the accelerometer)
+        t_contact = fl.events.get("touchdown", math.inf)
+        k = [i for i, s in enumerate(states) if s.mode == "flight" and fl.t_s[i] <= t_contact]
         out.append(np.array([e[i] @ np.linalg.solve(states[i].P[:9, :9], e[i]) for i in k]))
     n = min(len(x) for x in out)
     return np.array([x[:n] for x in out])

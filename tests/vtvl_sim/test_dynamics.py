@@ -19,8 +19,10 @@ IGNITE_AT_ZERO = IntegrationConfig(pad_hold_s=0.0)
 
 
 def _vacuum_cfg(**integ) -> VehicleConfig:
+    """Vacuum, no legs: the airframe alone meets the ground (its contact geometry is what the touchdown checks
+    here test; the legs are tested in test_contact.py)."""
     cfg = VehicleConfig(aero_enabled=False, integration=IGNITE_AT_ZERO)
-    return replace(cfg, integration=replace(cfg.integration, **integ))
+    return replace(cfg, integration=replace(cfg.integration, **integ), legs=replace(cfg.legs, count=0))
 
 
 def _angular_momentum_n(plant: Plant) -> np.ndarray:
@@ -208,6 +210,7 @@ def test_touchdown_arming_after_liftoff(v0):
     h0 = 0.5e-3
     plant.set_state([0, 0, cg + h0], [0, 0, v0])
     plant._flags[dyn.FL_TOUCHDOWN_ARMED] = 0  # as right after liftoff
+    plant._flags[dyn.FL_CONTACT_ARMED] = 0
     events = []
     while not plant.done:
         events += plant.step(np.zeros(3), False).events

@@ -131,11 +131,12 @@ def test_too_heavy_never_lifts_off_and_times_out():
     outs = _fly(plant)
     names = [e.name for o in outs for e in o.events]
     assert "liftoff" not in names
-    assert names[-1] == "timeout"
+    assert names[-1] == "flight_end" and outs[-1].events[-1].values["reason"] == "timeout"
+    assert outs[-1].events[-1].values["verdict"] == "timeout"
     assert plant.time_s == pytest.approx(5.0)
-    # the tail stays on the ground while the CG moves up as the propellant burns
+    # the feet stay on the ground while the CG moves up as the propellant burns
     for o in outs:
-        assert o.truth.p_n[2] == pytest.approx(o.truth.cg_from_tail_m, abs=1e-12)
+        assert o.truth.p_n[2] == pytest.approx(o.truth.cg_from_tail_m + cfg.legs.tip_below_tail_m, abs=1e-12)
     assert outs[-1].truth.cg_from_tail_m > outs[0].truth.cg_from_tail_m
     np.testing.assert_array_equal(outs[-1].truth.v_n, 0.0)
 
@@ -194,9 +195,11 @@ def test_ballistic_default_flight_touches_down():
     plant = Plant.from_config(VehicleConfig(), CONFIG_DIR, seed=1)
     outs = _fly(plant)
     names = [e.name for o in outs for e in o.events]
-    assert names[-1] == "touchdown"
-    td = outs[-1].events[-1]
-    assert td.values["hard"] == 1.0
+    assert names[-1] == "flight_end"
+    end = outs[-1].events[-1]
+    assert end.values["verdict"] == "crashed" and end.values["reason"] == "strike"
+    td = next(e for o in outs for e in o.events if e.name == "touchdown")
+    assert td.values["speed_m_s"] > 20.0
     # drag: lower apogee than in vacuum
     vac = _fly(Plant.from_config(_vacuum_cfg(landing=True), CONFIG_DIR, seed=1))
     ap = next(e.values["altitude_m"] for o in outs for e in o.events if e.name == "apogee")

@@ -463,16 +463,17 @@ def test_sizing_matches_6dof_plant_in_vertical_flight(cfg, f15, aero, aero_on):
     mp = massprops_params(c.airframe, f15, c.ascent_motor.aft_end_from_tail_m, f15, c.landing_motor.aft_end_from_tail_m)
     cg_lo = mass_properties(f15.impulse(a.liftoff_time_s), 0.0, mp)[1]
     assert cg_lo - mass_properties(0.0, 0.0, mp)[1] == pytest.approx(1.2e-4, rel=0.2)  # the on-pad CG climb
-    h_ap = events["apogee"].values["altitude_m"] - cg_lo
+    z_lo = cg_lo + c.legs.tip_below_tail_m  # the CG height at liftoff: the feet on the pad
+    h_ap = events["apogee"].values["altitude_m"] - z_lo
     assert h_ap == pytest.approx(a.apogee_m, abs=1e-3)
     assert events["apogee"].t_s - hold == pytest.approx(a.apogee_time_s, abs=1e-4)
     assert events["ascent_burnout"].values["vertical_speed_m_s"] == pytest.approx(a.burnout_velocity_m_s, rel=1e-5)
     # fall speed at the descent's ticks, from the sizing's apogee (>= 10 m below it: near the top
     # dv/v = dh_apogee / (2 drop) magnifies the ~4e-5 m apogee residual)
     m_fall = c.airframe.dry_mass_kg + f15.casing_mass_kg + f15.loaded_mass_kg
-    sel = down[(down[:, 0] - cg_lo > 1.0) & (a.apogee_m - (down[:, 0] - cg_lo) > 10.0)]
+    sel = down[(down[:, 0] - z_lo > 1.0) & (a.apogee_m - (down[:, 0] - z_lo) > 10.0)]
     assert len(sel) > 100
     for z, v in sel[::10]:
-        assert v == pytest.approx(sizing.fall_speed_at(m_fall, a.apogee_m, z - cg_lo, drag), rel=1e-5)
+        assert v == pytest.approx(sizing.fall_speed_at(m_fall, a.apogee_m, z - z_lo, drag), rel=1e-5)
     if aero_on:  # the old sizing assumption (Cd 0.5 / 0.9) is several metres off the plant
         assert sizing.ascent(other, f15, CD_CHECK * _area(cfg)).apogee_m < h_ap - 5.0

@@ -37,8 +37,17 @@ vtvl_sim:
       max_speed_rad_s: 1000.0                        # [rad/s] (0, 100000]: maximum wheel speed relative to the body
       delay_s: 0.01                                  # [s] [0, 1]: command delay of u_z
     legs:
-      touchdown_speed_limit_m_s: 1.5                 # [m/s] [0, 100]: touchdown speed above which the landing is reported hard
-      touchdown_tilt_limit_rad: 0.17453292519943295  # [rad] [0, 3.14159]: tilt above which the landing is reported tipped over (= 10 deg)
+      count: 4                                       # [-] [0, 8]: number of legs, equally spaced in azimuth (leg 0 on body +x); 0: none, the airframe meets the ground
+      tip_radius_m: 0.25                             # [m] (0, 5]: distance of each foot from the centre line (half the leg span)
+      tip_below_tail_m: 0.04                         # [m] (0, 2]: height of the tail above the feet, legs unloaded
+      stiffness_n_m: 600.0                           # [N/m] (0, 1e6]: spring rate of one leg at its foot
+      damping_n_s_m: 10.0                            # [N*s/m] [0, 1e5]: damping of one leg at its foot (Kelvin-Voigt)
+      friction_coefficient: 0.5                      # [-] [0, 3]: Coulomb friction coefficient of a foot on the ground
+      touchdown_speed_limit_m_s: 1.5                 # [m/s] [0, 100]: first-contact speed above which the landing is reported hard
+      touchdown_tilt_limit_rad: 0.17453292519943295  # [rad] [0, 3.14159]: tilt at first contact above which the landing is reported hard (= 10 deg)
+      relift_height_m: 0.05                          # [m] (0, 10]: after first contact, all feet this high above the ground counts as a re-liftoff
+      rest_speed_m_s: 0.05                           # [m/s] (0, 10]: CG speed below which the vehicle on its legs counts as at rest
+      rest_time_s: 0.2                               # [s] [0, 10]: how long the vehicle must stay at rest (motors out) for the flight to end
     imu:
       rate_hz: 200.0                                 # [Hz] [1, 2000]: IMU sample rate (a divisor of the sim's 1/tick_s * k grid is not required)
       gyro_noise_std_rad_s: 0.003                    # [rad/s] [0, 1]: white noise standard deviation per gyro sample
@@ -82,6 +91,6 @@ vtvl_sim:
     integration:
       tick_s: 0.02                                   # [s] [0.001, 0.1]: lockstep tick Tc (DESIGN.md §6)
       physics_dt_s: 0.002                            # [s] [1e-05, 0.002]: maximum RK4 step (>= 500 Hz)
-      max_time_s: 60.0                               # [s] [0.1, 3600]: flight ends at this sim time if it has not touched down
+      max_time_s: 60.0                               # [s] [0.1, 3600]: flight ends at this sim time if it has not come to rest on the ground
       pad_hold_s: 2.0                                # [s] [0, 600]: time on the pad before the ascent motor ignites (navigation aligns meanwhile)
     aero_enabled: true                               # [-]: aerodynamic forces and moments on (off: vacuum, for analytic checks)

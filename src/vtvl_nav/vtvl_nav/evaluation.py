@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
+from vtvl_common.verdict import END_EVENT
 from vtvl_nav.interface import ERR
 
 __all__ = [
@@ -221,17 +222,23 @@ def flight_window(
 ) -> tuple[float, float]:
     """``(t_liftoff_s, t_end_s)`` of the flight phase.
 
-    From the ``liftoff`` and ``touchdown``/``timeout`` events when given (objects with ``t_s`` and ``name``,
-    e.g. :class:`vtvl_bringup.record.bag.Event`); otherwise from the truth: liftoff = the last stamp before the
+    From the events when given (objects with ``t_s`` and ``name``, e.g. :class:`vtvl_bringup.record.bag.Event`):
+    liftoff, and the end of the airborne phase = the first ground contact (``touchdown``) or, without one, the end
+    of the flight (``flight_end``; the legs' impact and the ground phase after it are not navigation in flight:
+    a hard contact saturates the accelerometer). Otherwise from the truth: liftoff = the last stamp before the
     vehicle first moves (``|v| > moving_tol`` m/s or ``z > moving_tol`` m), end = the last stamp.
     """
     t = np.asarray(truth["t_s"], float)
-    t_lift = t_end = None
+    t_lift = t_end = t_contact = None
     for ev in events or ():
         if ev.name == "liftoff" and t_lift is None:
             t_lift = float(ev.t_s)
-        if ev.name in ("touchdown", "timeout") and t_end is None:
+        if ev.name == "touchdown" and t_contact is None:
+            t_contact = float(ev.t_s)
+        if ev.name == END_EVENT and t_end is None:
             t_end = float(ev.t_s)
+    if t_contact is not None:
+        t_end = t_contact
     if t_lift is None:
         v = np.linalg.norm(np.asarray(truth["v_n"], float), axis=1)
         z = np.asarray(truth["p_n"], float)[:, 2]

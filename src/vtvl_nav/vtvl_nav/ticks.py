@@ -69,9 +69,9 @@ class TickAssembler:
         return imu, baro, gnss
 
     def end_at(self, t_ns: int) -> None:
-        """The flight ended at ``t_ns`` (touchdown or timeout event): samples after it will not come. (At
-        a timeout the sample at the end instant is delivered; a touchdown located exactly on a sample
-        instant — measure zero — would cost one forced tick.)"""
+        """The flight ended at ``t_ns`` (``flight_end`` event): samples after it will not come. (At the
+        end of a tick — rest, timeout — the sample at the end instant is delivered; an airframe strike located
+        exactly on a sample instant — measure zero — would cost one forced tick.)"""
         self._end_ns = t_ns
         for p in self._pending.values():
             for want in (p.want_imu, p.want_baro, p.want_gnss):

@@ -77,7 +77,21 @@ N_RIMS_MAX = 1 + N_NOSE_STATIONS  # the tail rim + the nose stations
 P_RIM_R = P_RIM_Z + N_RIMS_MAX  # P_RIM_R + i: radius of contact rim i, m (0 at the nose tip)
 P_MIS_X = P_RIM_R + N_RIMS_MAX  # thrust-axis misalignment about body x, rad
 P_MIS_Y = P_MIS_X + 1  # thrust-axis misalignment about body y, rad
-P_SIZE = P_MIS_Y + 1
+P_N_LEGS = P_MIS_Y + 1  # number of legs (float); 0: no legs (the airframe alone meets the ground)
+P_LEG_R = P_N_LEGS + 1  # foot distance from the centre line, m
+P_LEG_Z = P_LEG_R + 1  # axial position of the feet, m from the tail (negative: below the tail)
+P_LEG_K = P_LEG_Z + 1  # spring rate of one leg, N/m
+P_LEG_C = P_LEG_K + 1  # damping of one leg, N s/m
+P_LEG_MU = P_LEG_C + 1  # Coulomb friction coefficient
+P_DT = P_LEG_MU + 1  # largest RK4 step, s (bounds the friction's regularisation, leg_forces)
+N_LEGS_MAX = 8
+P_LEG_CS = P_DT + 1  # P_LEG_CS + 2 i, + 2 i + 1: cos, sin of the azimuth of leg i (exact 0 / +-1 / +-0.5)
+P_LEGS_OFF = P_LEG_CS + 2 * N_LEGS_MAX  # 1.0 while locating the first contact: the feet are not on the ground yet
+P_SIZE = P_LEGS_OFF + 1
+
+#: sliding speed of a foot at which the regularised Coulomb friction reaches ~70 % of mu N, m/s (the floor; see
+#: :func:`leg_forces` for the step-dependent value)
+FRICTION_V_EPS_M_S = 0.01
 
 # --- diagnostics array, evaluated at each output instant -----------------------------------------------
 DG_A_N = 0  # 0:3 acceleration of the CG, m/s^2, n
@@ -94,7 +108,9 @@ DG_WHEEL_TORQUE = 14  # N m on the body
 DG_IMPULSE_A = 15  # N s delivered
 DG_IMPULSE_L = 16  # N s delivered
 DG_TAIL_Z = 17  # m, height of the tail point
-ND = 18
+DG_LEG_FN = 18  # N, total normal force of the ground on the feet
+DG_FOOT_Z = 19  # m, height of the lowest foot above the ground (nan without legs)
+ND = 20
 
 # --- command columns of the per-segment input -----------------------------------------------------------
 U_X = 0
@@ -109,21 +125,25 @@ NU = 6
 EV_LIFTOFF_T = 0
 EV_APOGEE_T = 1
 EV_APOGEE_Z = 2
-EV_TOUCHDOWN_T = 3
+EV_STRIKE_T = 3  # the airframe (not a foot) reached the ground: the flight ends there
 EV_N_DONE = 4  # number of breakpoints reached (rows of X_out filled)
-EV_SIZE = 5
+EV_CONTACT_T = 5  # first contact with the ground after liftoff (a foot or the airframe), s
+EV_CONTACT_ROW = 6  # segment index in which the first contact happened
+EV_SIZE = 7
 
 # flags (int64 array, in/out)
 FL_ON_PAD = 0
 FL_APOGEE_ARMED = 1
-FL_TOUCHDOWN_ARMED = 2  # 0 from liftoff until the contact point has cleared TOUCHDOWN_ARM_HEIGHT_M
-FL_SIZE = 3
+FL_TOUCHDOWN_ARMED = 2  # 0 from liftoff until the airframe's lowest point has cleared TOUCHDOWN_ARM_HEIGHT_M
+FL_CONTACT_ARMED = 3  # 0 from liftoff until the vehicle's lowest point (feet included) has cleared it
+FL_CONTACT_DONE = 4  # 1 once the first contact after liftoff has been recorded
+FL_SIZE = 5
 
 #: root-finding tolerance on event instants, s
 EVENT_TOL_S = 1e-8
 
-#: after liftoff, touchdown is armed once the lowest point of the airframe is this high, m; a hop that never
-#: clears it ends (touchdown) when the lowest point sinks this far below the pad instead.
+#: after liftoff, first contact (and the airframe strike) is armed once the lowest point is this high, m; a hop
+#: that never clears it counts its contact when the lowest point sinks this far below the pad instead.
 TOUCHDOWN_ARM_HEIGHT_M = 1e-3
 
 
@@ -160,6 +180,140 @@ def set_contact_geometry(P: np.ndarray, airframe) -> None:
     P[P_RIM_R + 1 : P_RIM_R + N_RIMS_MAX] = nose_profile(airframe.nose_shape, ln, r, x_tip)
     P[P_RIM_R + 1] = r  # the shoulder exactly
     P[P_RIM_R + N_RIMS_MAX - 1] = 0.0  # the tip exactly
+
+
+def set_leg_geometry(P: np.ndarray, legs) -> None:
+    """Write the legs (``LegsConfig``) into ``P``: feet ``tip_radius_m`` out, ``tip_below_tail_m`` below the tail."""
+    P[P_N_LEGS] = float(legs.count)
+    P[P_LEG_R] = legs.tip_radius_m
+    P[P_LEG_Z] = -legs.tip_below_tail_m
+    P[P_LEG_K] = legs.stiffness_n_m
+    P[P_LEG_C] = legs.damping_n_s_m
+    P[P_LEG_MU] = legs.friction_coefficient
+    for i in range(legs.count):
+        psi = 2.0 * math.pi * i / legs.count
+        # rounded so symmetric legs give exactly symmetric forces (a vertical drop stays exactly vertical)
+        P[P_LEG_CS + 2 * i] = round(math.cos(psi), 15) + 0.0
+        P[P_LEG_CS + 2 * i + 1] = round(math.sin(psi), 15) + 0.0
+
+
+@njit(cache=True)
+def _lowest_foot(pz, cg, r20, r21, r22, P):
+    """Height of the lowest foot (``inf`` without legs) from the CG height and the bottom row of ``R_nb``."""
+    n = int(P[P_N_LEGS])
+    best = math.inf
+    for i in range(n):
+        h = pz + (r20 * P[P_LEG_CS + 2 * i] + r21 * P[P_LEG_CS + 2 * i + 1]) * P[P_LEG_R] + r22 * (P[P_LEG_Z] - cg)
+        if h < best:
+            best = h
+    return best
+
+
+@njit(cache=True)
+def foot_height(t, x, P, MP, at, af, ac, lt, lf, lc):
+    """Height of the lowest foot above the ground, m (``inf`` without legs)."""
+    cg = cg_from_tail(t, P, MP, at, af, ac, lt, lf, lc)
+    qw, qx, qy, qz = x[IX_Q], x[IX_Q + 1], x[IX_Q + 2], x[IX_Q + 3]
+    r20 = 2.0 * (qx * qz - qw * qy)
+    r21 = 2.0 * (qy * qz + qw * qx)
+    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    return _lowest_foot(x[IX_P + 2], cg, r20, r21, r22, P)
+
+
+@njit(cache=True)
+def pad_cg_height(t, P, MP, at, af, ac, lt, lf, lc):
+    """Height of the CG of the vehicle standing upright on the pad (feet, or the tail without legs, at 0), m."""
+    cg = cg_from_tail(t, P, MP, at, af, ac, lt, lf, lc)
+    if int(P[P_N_LEGS]) > 0 and P[P_LEG_Z] < 0.0:
+        return cg - P[P_LEG_Z]
+    return cg
+
+
+@njit(cache=True)
+def leg_forces(x, cg, m, i_t, i_z, r00, r01, r02, r10, r11, r12, r20, r21, r22, P, out):
+    """Ground reaction on the feet: body-axis force and moment about the CG into ``out[0:6]``, total normal force
+    ``out[6]``.
+
+    Each foot ``i`` sits at body position ``r_i = (R cos psi_i, R sin psi_i, z_feet - cg)`` from the CG; with its
+    penetration ``d = -p_z,i > 0`` and velocity ``v_i = v + R_nb (omega x r_i)`` (n), the leg pushes with the
+    Kelvin-Voigt normal force ``N = max(0, k d - c v_z,i)`` (never pulls) and the regularised Coulomb friction
+    ``F_t = -mu N v_t / sqrt(|v_t|^2 + eps^2)`` opposing the foot's sliding velocity ``v_t``.
+
+    Below ``eps`` the friction is viscous with the time constant ``eps / (mu N_tot (1/m + R^2 / I))``; an
+    explicit RK4 step ``h`` is unstable when it is below ``h / 2.78``. The spin about the centre line (``I_z`` ~5e-4
+    kg m^2) would be the stiffest direction by far, so it is taken apart: the feet slide with the velocity of
+    ``v + R_nb (omega_xy x r_i)`` (transverse rates only), with ``eps = max(FRICTION_V_EPS_M_S, h mu N_tot
+    (1/m + R^2 / I_t))``, and the spin meets the torsional friction ``-mu N_tot R s / sqrt(s^2 + eps_s^2)``,
+    ``s = omega_z R``, ``eps_s = max(FRICTION_V_EPS_M_S, h mu N_tot R^2 / I_z)``: what each foot's friction gives
+    for pure spinning, without the coupling of spin and slide (docs/physics.md, "Ground contact").
+    """
+    for j in range(7):
+        out[j] = 0.0
+    n = int(P[P_N_LEGS])
+    if n == 0:
+        return
+    rl = P[P_LEG_R]
+    zc = P[P_LEG_Z] - cg
+    k = P[P_LEG_K]
+    c = P[P_LEG_C]
+    mu = P[P_LEG_MU]
+    if _lowest_foot(x[IX_P + 2], cg, r20, r21, r22, P) >= 0.0:
+        return
+    wx, wy = x[IX_W], x[IX_W + 1]
+    wz = 0.0  # the spin about the centre line: torsional friction below
+    fns = np.zeros(n)
+    fts = np.zeros((n, 2))
+    n_tot = 0.0
+    for i in range(n):
+        bx = rl * P[P_LEG_CS + 2 * i]
+        by = rl * P[P_LEG_CS + 2 * i + 1]
+        bz = zc
+        pz = x[IX_P + 2] + r20 * bx + r21 * by + r22 * bz
+        if pz >= 0.0:
+            continue
+        # velocity of the foot: v + R (omega x r)
+        ox = wy * bz - wz * by
+        oy = wz * bx - wx * bz
+        oz = wx * by - wy * bx
+        vz = x[IX_V + 2] + r20 * ox + r21 * oy + r22 * oz
+        fn = -k * pz - c * vz
+        if fn <= 0.0:
+            continue
+        fns[i] = fn
+        fts[i, 0] = x[IX_V] + r00 * ox + r01 * oy + r02 * oz
+        fts[i, 1] = x[IX_V + 1] + r10 * ox + r11 * oy + r12 * oz
+        n_tot += fn
+    if n_tot == 0.0:
+        return
+    # the feet together set the stiffness of the viscous regime: eps from the total normal force
+    eps = max(FRICTION_V_EPS_M_S, P[P_DT] * mu * n_tot * (1.0 / m + rl * rl / i_t))
+    for i in range(n):
+        fn = fns[i]
+        if fn == 0.0:
+            continue
+        bx = rl * P[P_LEG_CS + 2 * i]
+        by = rl * P[P_LEG_CS + 2 * i + 1]
+        bz = zc
+        vx = fts[i, 0]
+        vy = fts[i, 1]
+        sl = math.sqrt(vx * vx + vy * vy + eps * eps)
+        fnx = -mu * fn * vx / sl
+        fny = -mu * fn * vy / sl
+        fnz = fn
+        # to body axes: R^T f
+        fbx = r00 * fnx + r10 * fny + r20 * fnz
+        fby = r01 * fnx + r11 * fny + r21 * fnz
+        fbz = r02 * fnx + r12 * fny + r22 * fnz
+        out[0] += fbx
+        out[1] += fby
+        out[2] += fbz
+        out[3] += by * fbz - bz * fby
+        out[4] += bz * fbx - bx * fbz
+        out[5] += bx * fby - by * fbx
+        out[6] += fn
+    spin = x[IX_W + 2] * rl
+    eps_s = max(FRICTION_V_EPS_M_S, P[P_DT] * mu * n_tot * rl * rl / i_z)
+    out[5] -= mu * n_tot * rl * spin / math.sqrt(spin * spin + eps_s * eps_s)
 
 
 @njit(cache=True)
@@ -244,6 +398,17 @@ def evaluate(t, x, u, wind_n, on_pad, P, MP, at, af, ac, lt, lf, lc, aero_p, xdo
         tbx += ma[0]
         tby += ma[1]
         tbz += ma[2]
+    fn_legs = 0.0
+    if not on_pad and P[P_N_LEGS] > 0.0 and P[P_LEGS_OFF] == 0.0:
+        lf_ = np.empty(7)
+        leg_forces(x, cg, m, it, ia - jw, r00, r01, r02, r10, r11, r12, r20, r21, r22, P, lf_)
+        fbx += lf_[0]
+        fby += lf_[1]
+        fbz += lf_[2]
+        tbx += lf_[3]
+        tby += lf_[4]
+        tbz += lf_[5]
+        fn_legs = lf_[6]
 
     inv_m = 1.0 / m
     anx = (r00 * fbx + r01 * fby + r02 * fbz) * inv_m
@@ -306,6 +471,8 @@ def evaluate(t, x, u, wind_n, on_pad, P, MP, at, af, ac, lt, lf, lc, aero_p, xdo
     diag[DG_IMPULSE_A] = imp_a
     diag[DG_IMPULSE_L] = imp_l
     diag[DG_TAIL_Z] = x[IX_P + 2] - cg * r22
+    diag[DG_LEG_FN] = fn_legs
+    diag[DG_FOOT_Z] = _lowest_foot(x[IX_P + 2], cg, r20, r21, r22, P) if P[P_N_LEGS] > 0.0 else math.nan
 
 
 @njit(cache=True)
@@ -386,7 +553,7 @@ def rk4_step(t, x, h, u, wind_n, on_pad, P, MP, at, af, ac, lt, lf, lc, aero_p, 
     """One classical RK4 step of length ``h`` (s) from ``(t, x)`` into ``out``; quaternion renormalised.
 
     ``work`` is a (5, NX) scratch array; on the pad only the wheel speed is integrated (and ``p_z`` follows
-    the moving CG so the tail stays on the ground).
+    the moving CG so the feet stay on the ground, :func:`pad_cg_height`).
     """
     k1 = work[0]
     k2 = work[1]
@@ -411,7 +578,7 @@ def rk4_step(t, x, h, u, wind_n, on_pad, P, MP, at, af, ac, lt, lf, lc, aero_p, 
     for i in range(IX_Q, IX_Q + 4):
         out[i] /= n
     if on_pad:
-        out[IX_P + 2] = cg_from_tail(t + h, P, MP, at, af, ac, lt, lf, lc)
+        out[IX_P + 2] = pad_cg_height(t + h, P, MP, at, af, ac, lt, lf, lc)
 
 
 @njit(cache=True)
@@ -423,11 +590,15 @@ def _liftoff_margin(t, x, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, xdot
 
 @njit(cache=True)
 def _event_fn(kind, t, x, P, MP, at, af, ac, lt, lf, lc):
-    """0: contact height; 1: v_z; 2: contact height + TOUCHDOWN_ARM_HEIGHT_M (touchdown not armed yet)."""
+    """0: airframe height; 1: v_z; 2: airframe height + TOUCHDOWN_ARM_HEIGHT_M (strike not armed yet);
+    3: lowest point, feet included; 4: that + TOUCHDOWN_ARM_HEIGHT_M (first contact not armed yet)."""
     if kind == 0:
         return contact_height(t, x, P, MP, at, af, ac, lt, lf, lc)
     if kind == 2:
         return contact_height(t, x, P, MP, at, af, ac, lt, lf, lc) + TOUCHDOWN_ARM_HEIGHT_M
+    if kind == 3 or kind == 4:
+        h = min(contact_height(t, x, P, MP, at, af, ac, lt, lf, lc), foot_height(t, x, P, MP, at, af, ac, lt, lf, lc))
+        return h + (TOUCHDOWN_ARM_HEIGHT_M if kind == 4 else 0.0)
     return x[IX_V + 2]
 
 
@@ -469,21 +640,30 @@ def _locate(kind, t, x, h, g0, g1, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aer
 
 
 @njit(cache=True)
-def _touchdown(t_td, x_td, iseg, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, X_out, D_out, ev):
-    """Record the touchdown at ``t_td`` (state ``x_td``) as the last output row; returns status 1."""
+def _first_contact(t_c, x_c, iseg, flags, ev, Xc):
+    """Record the first contact after liftoff at ``t_c`` (state ``x_c``)."""
+    ev[EV_CONTACT_T] = t_c
+    ev[EV_CONTACT_ROW] = iseg
+    Xc[:] = x_c
+    flags[FL_CONTACT_DONE] = 1
+
+
+@njit(cache=True)
+def _strike(t_s, x_s, iseg, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, X_out, D_out, ev):
+    """Record the airframe strike at ``t_s`` (state ``x_s``) as the last output row; returns status 1."""
     xdot = np.empty(NX)
     diag = np.empty(ND)
-    ev[EV_TOUCHDOWN_T] = t_td
-    X_out[iseg] = x_td
-    evaluate(t_td, x_td, u, wind_n, False, P, MP, at, af, ac, lt, lf, lc, aero_p, xdot, diag)
+    ev[EV_STRIKE_T] = t_s
+    X_out[iseg] = x_s
+    evaluate(t_s, x_s, u, wind_n, False, P, MP, at, af, ac, lt, lf, lc, aero_p, xdot, diag)
     D_out[iseg] = diag
     ev[EV_N_DONE] = iseg + 1
     return 1
 
 
 @njit(cache=True)
-def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc, aero_p, dt_max, X_out, D_out, ev):
-    """Integrate over one tick through its breakpoints, locating liftoff, apogee and touchdown.
+def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc, aero_p, dt_max, X_out, D_out, ev, Xc):
+    """Integrate over one tick through its breakpoints, locating liftoff, apogee, first contact and a strike.
 
     Parameters
     ----------
@@ -493,27 +673,35 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
         ``t_bp[0]`` = tick start, then increasing breakpoints (sample instants, actuator switches, motor
         ignition/burnout), the last = tick end, s.
     seg_u : np.ndarray (nb, NU)
-        Delayed command ``[u_x, u_y, u_z]`` (N m) applied on segment ``[t_bp[i], t_bp[i+1]]``.
+        Delayed command ``[u_x, u_y, u_z]`` (N m) and disturbance moment applied on segment
+        ``[t_bp[i], t_bp[i+1]]``.
     wind_n : np.ndarray (3,)
         Air velocity over the tick, m/s, n.
     flags : np.ndarray int64 (FL_SIZE,)
-        ``FL_ON_PAD``, ``FL_APOGEE_ARMED``, ``FL_TOUCHDOWN_ARMED`` (in/out).
+        ``FL_*`` (in/out).
     P, MP, at, af, ac, lt, lf, lc, aero_p
         See :func:`evaluate`.
     dt_max : float
         Largest RK4 step, s; each segment is split into equal steps no longer than this.
     X_out : np.ndarray (nb, NX)
-        State at each ``t_bp[i+1]`` (out); after touchdown the row of the touchdown segment holds the
-        state at the touchdown instant.
+        State at each ``t_bp[i+1]`` (out); after an airframe strike the row of the strike segment holds the
+        state at the strike instant.
     D_out : np.ndarray (nb, ND)
         Diagnostics (:data:`DG_*`) at the same instants, with the segment's command (out).
     ev : np.ndarray (EV_SIZE,)
         Event instants (NaN if none this tick) and the number of rows filled (out).
+    Xc : np.ndarray (NX,)
+        State at the first contact, if it happened this tick (``ev[EV_CONTACT_T]`` not NaN) (out).
 
     Returns
     -------
     int
-        0 normal, 1 touchdown (integration stopped at the touchdown instant).
+        0 normal, 1 airframe strike (integration stopped at the strike instant).
+
+    The first contact after liftoff (the lowest point, feet included, reaching the ground) is located to
+    ``EVENT_TOL_S`` and the step is split there, so the legs' forces start on a step boundary. The legs then
+    act through :func:`leg_forces`; the integration only stops when a part of the airframe itself (not a foot)
+    reaches the ground.
     """
     nb = t_bp.shape[0] - 1
     for i in range(EV_SIZE):
@@ -523,10 +711,10 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
     xb = np.empty(NX)
     xdot = np.empty(NX)
     diag = np.empty(ND)
-    status = 0
-    have_a = False  # za, vza hold the contact height / velocity of xa
+    have_a = False  # za, vza, zla hold the airframe height / velocity and the lowest point of xa
     za = 0.0
     vza = 0.0
+    zla = 0.0
     for iseg in range(nb):
         t_seg0 = t_bp[iseg]
         t_seg1 = t_bp[iseg + 1]
@@ -534,21 +722,22 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
         length = t_seg1 - t_seg0
         nsteps = max(1, math.ceil(length / dt_max - 1e-9))
         h = length / nsteps
-        for j in range(nsteps):
-            ta = t_seg0 + j * h
-            tb = t_seg1 if j == nsteps - 1 else ta + h
+        j = 0
+        ta = t_seg0
+        while j < nsteps:
+            tb = t_seg1 if j == nsteps - 1 else t_seg0 + (j + 1) * h
             hh = tb - ta
             if flags[FL_ON_PAD] != 0:
                 rk4_step(ta, xa, hh, u, wind_n, True, P, MP, at, af, ac, lt, lf, lc, aero_p, xb, work)
                 if _liftoff_margin(tb, xb, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, xdot, diag) > 0.0:
                     # bisection on time (state frozen): first instant with upward net force
                     lo, hi = ta, tb
-                    xa[IX_P + 2] = cg_from_tail(ta, P, MP, at, af, ac, lt, lf, lc)
+                    xa[IX_P + 2] = pad_cg_height(ta, P, MP, at, af, ac, lt, lf, lc)
                     if _liftoff_margin(ta, xa, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, xdot, diag) > 0.0:
                         hi = ta
                     while hi - lo > EVENT_TOL_S:
                         mid = 0.5 * (lo + hi)
-                        xa[IX_P + 2] = cg_from_tail(mid, P, MP, at, af, ac, lt, lf, lc)
+                        xa[IX_P + 2] = pad_cg_height(mid, P, MP, at, af, ac, lt, lf, lc)
                         if _liftoff_margin(mid, xa, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, xdot, diag) > 0.0:
                             hi = mid
                         else:
@@ -560,10 +749,12 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
                         rk4_step(ta, xa, t_lift - ta, u, wind_n, True, P, MP, at, af, ac, lt, lf, lc, aero_p, xl, work)
                     else:
                         xl[:] = xa
-                    xl[IX_P + 2] = cg_from_tail(t_lift, P, MP, at, af, ac, lt, lf, lc)
+                    xl[IX_P + 2] = pad_cg_height(t_lift, P, MP, at, af, ac, lt, lf, lc)
                     flags[FL_ON_PAD] = 0
                     flags[FL_APOGEE_ARMED] = 1
                     flags[FL_TOUCHDOWN_ARMED] = 0
+                    flags[FL_CONTACT_ARMED] = 0
+                    flags[FL_CONTACT_DONE] = 0
                     ev[EV_LIFTOFF_T] = t_lift
                     if tb - t_lift > 0.0:
                         rk4_step(
@@ -575,13 +766,58 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
             else:
                 if not have_a:
                     za, vza, _zc = contact_point(ta, xa, P, MP, at, af, ac, lt, lf, lc)
+                    zla = min(za, foot_height(ta, xa, P, MP, at, af, ac, lt, lf, lc))
                 armed = flags[FL_TOUCHDOWN_ARMED] != 0
                 if armed and za <= 0.0 and vza < 0.0:
-                    # at or below the ground already and the lowest point moving down: touchdown now
-                    return _touchdown(ta, xa, iseg, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, X_out, D_out, ev)
+                    # the airframe at or below the ground already and moving down: strike now
+                    if flags[FL_CONTACT_DONE] == 0:
+                        _first_contact(ta, xa, iseg, flags, ev, Xc)
+                    return _strike(ta, xa, iseg, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, X_out, D_out, ev)
                 rk4_step(ta, xa, hh, u, wind_n, False, P, MP, at, af, ac, lt, lf, lc, aero_p, xb, work)
                 zb, vzb, _zc = contact_point(tb, xb, P, MP, at, af, ac, lt, lf, lc)
-                # touchdown: a true sign change of the contact height on the step (of height + arm margin
+                zlb = min(zb, foot_height(tb, xb, P, MP, at, af, ac, lt, lf, lc))
+                if flags[FL_CONTACT_DONE] == 0:
+                    c_armed = flags[FL_CONTACT_ARMED] != 0
+                    off = 0.0 if c_armed else TOUCHDOWN_ARM_HEIGHT_M
+                    if zla + off > 0.0 and zlb + off <= 0.0:
+                        kind = 3 if c_armed else 4
+                        # before the first contact no foot touches: locate it on the free-flight trajectory (the
+                        # RK4 stages of a step ending on the ground must not feel the damper's jump)
+                        P[P_LEGS_OFF] = 1.0
+                        s = _locate(
+                            kind,
+                            ta,
+                            xa,
+                            hh,
+                            zla + off,
+                            zlb + off,
+                            u,
+                            wind_n,
+                            P,
+                            MP,
+                            at,
+                            af,
+                            ac,
+                            lt,
+                            lf,
+                            lc,
+                            aero_p,
+                            xb,
+                            work,
+                        )
+                        P[P_LEGS_OFF] = 0.0
+                        _first_contact(ta + s, xb, iseg, flags, ev, Xc)
+                        if s < hh - EVENT_TOL_S:
+                            # split the step at the contact: continue from there with the legs' forces on
+                            xa[:] = xb
+                            ta = ta + s
+                            have_a = False
+                            continue
+                        zb, vzb, _zc = contact_point(tb, xb, P, MP, at, af, ac, lt, lf, lc)
+                        zlb = min(zb, foot_height(tb, xb, P, MP, at, af, ac, lt, lf, lc))
+                    elif not c_armed and zlb > TOUCHDOWN_ARM_HEIGHT_M:
+                        flags[FL_CONTACT_ARMED] = 1
+                # airframe strike: a true sign change of the airframe height on the step (of height + arm margin
                 # while not armed, i.e. a hop that never cleared the margin)
                 off = 0.0 if armed else TOUCHDOWN_ARM_HEIGHT_M
                 if za + off > 0.0 and zb + off <= 0.0:
@@ -589,9 +825,9 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
                     s = _locate(
                         kind, ta, xa, hh, za + off, zb + off, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, xb, work
                     )
-                    return _touchdown(
-                        ta + s, xb, iseg, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, X_out, D_out, ev
-                    )
+                    if flags[FL_CONTACT_DONE] == 0:
+                        _first_contact(ta + s, xb, iseg, flags, ev, Xc)
+                    return _strike(ta + s, xb, iseg, u, wind_n, P, MP, at, af, ac, lt, lf, lc, aero_p, X_out, D_out, ev)
                 if not armed and zb > TOUCHDOWN_ARM_HEIGHT_M:
                     flags[FL_TOUCHDOWN_ARMED] = 1
                 if flags[FL_APOGEE_ARMED] != 0 and xa[IX_V + 2] > 0.0 and xb[IX_V + 2] <= 0.0:
@@ -622,10 +858,13 @@ def integrate_tick(x0, t_bp, seg_u, wind_n, flags, P, MP, at, af, ac, lt, lf, lc
                     flags[FL_APOGEE_ARMED] = 0
                 za = zb
                 vza = vzb
+                zla = zlb
                 have_a = True
             xa[:] = xb
+            ta = tb
+            j += 1
         X_out[iseg] = xa
         evaluate(t_seg1, xa, u, wind_n, flags[FL_ON_PAD] != 0, P, MP, at, af, ac, lt, lf, lc, aero_p, xdot, diag)
         D_out[iseg] = diag
     ev[EV_N_DONE] = nb
-    return status
+    return 0

@@ -70,7 +70,7 @@ class SimNode(Node):
         self.barrier = Barrier(inputs)
         self.subs = [
             self.create_subscription(Vector3Stamped, CMD, lambda m: self._offer(CMD, m, cv.cmd_array(m)), q),
-            self.create_subscription(JointState, MOTOR, lambda m: self._offer(MOTOR, m, cv.motor_fire(m)), q),
+            self.create_subscription(JointState, MOTOR, lambda m: self._offer(MOTOR, m, cv.motor_fire_offset(m)), q),
             self.create_subscription(cv.Odometry, NAV, lambda m: self._offer(NAV, m, True), q),
         ]
         self.recorder_t_ns = -1
@@ -188,11 +188,11 @@ class SimNode(Node):
                 # the graph answers the final tick too (e.g. the last /nav/odom), then we stop
                 self._spin_until(lambda t=t_ns: self.barrier.ready(t), rc.lockstep_timeout_s)
                 break
-            cmd, fire, ok = self._inputs(t_ns, fire)
+            cmd, fire, ok, fire_offset = self._inputs(t_ns, fire)
             if not ok:
                 aborted = True
                 break
-            out = plant.step(cmd, fire)
+            out = plant.step(cmd, fire, fire_offset)
             k += 1
         if rc.recorder_window_ticks > 0:  # let the recorder take the last tick before we go
             last = k * self.tick_ns
@@ -205,8 +205,8 @@ class SimNode(Node):
         self.get_logger().info(self.summary.one_line(result))
         return EXIT_ABORT if aborted else 0
 
-    def _inputs(self, t_ns: int, fire: bool) -> tuple[np.ndarray, bool, bool]:
-        """Wait for tick ``t_ns``'s inputs; returns (moment command, fire latch, keep going)."""
+    def _inputs(self, t_ns: int, fire: bool) -> tuple[np.ndarray, bool, bool, float]:
+        """Wait for tick ``t_ns``'s inputs; returns (moment command, fire latch, keep going, fire offset s)."""
         rc, b = self.run_cfg, self.barrier
         wait_s = self.cfg.integration.tick_s if rc.realtime else rc.lockstep_timeout_s
         arrived = self._spin_until(lambda: b.ready(t_ns), wait_s)
@@ -218,12 +218,12 @@ class SimNode(Node):
             timed_out = self.rt_missed * self.cfg.integration.tick_s >= rc.lockstep_timeout_s
         else:
             timed_out = not arrived
-        cmd, fire, events, ok = resolve_inputs(
+        cmd, fire, events, ok, fire_offset = resolve_inputs(
             b, t_ns, timed_out, rc.lockstep_timeout_s, rc.on_timeout == "abort", fire
         )
         for ev in events:
             self._event(ev.t_ns, ev.name, ev.message, ev.values, ev.level)
-        return cmd, fire, ok
+        return cmd, fire, ok, fire_offset
 
 
 def main(args: list[str] | None = None) -> None:

@@ -4,7 +4,9 @@
 (:func:`.dynamics.integrate_tick`) that integrates every RK4 sub-step of the tick; the sub-steps end
 exactly on the tick's breakpoints (IMU/baro/GNSS sample instants, actuator switch instants, motor ignition
 and burnout), so the sensors see the true state and specific force of their own instants. Liftoff,
-apogee and touchdown are located inside the step. See docs/physics.md.
+apogee, first contact and an airframe strike are located inside the step; after first contact the legs'
+spring-dampers carry the vehicle until it comes to rest, tips over or lifts off again
+(:mod:`vtvl_common.verdict`). See docs/physics.md.
 
 GNSS fixes are measured at their grid instants and published ``gnss.latency_s`` later: the plant keeps the
 measured fixes in a queue and delivers, in each tick's output, those whose publication instant falls in
@@ -26,6 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from vtvl_common import verdict as vd
 from vtvl_common.quaternion import tilt_angle
 from vtvl_common.samples import BaroSample, ImuSample
 from vtvl_common.timing import sample_times
@@ -57,7 +60,8 @@ class Event:
         Instant of the event, s (located inside the physics step where applicable).
     name : str
         One of ``liftoff, ascent_ignition, ascent_burnout, landing_fire_command, landing_ignition,
-        landing_burnout, apogee, touchdown, timeout, disturbance_start, disturbance_end``.
+        landing_burnout, apogee, touchdown (first contact), relift, airframe_strike, flight_end,
+        disturbance_start, disturbance_end`` (:mod:`vtvl_common.verdict`).
     message : str
         Human-readable summary.
     values : dict[str, float]
@@ -132,9 +136,9 @@ class TickOutput:
     """What one tick produces.
 
     ``t_s`` is the tick end ``t_k+1`` (the sim clock); ``truth.t_s`` equals it except on the final tick of
-    a flight that ended by touchdown, where truth is the state at the touchdown instant. ``imu`` and
-    ``baro`` hold the samples stamped in ``(t_k, t_k+1]`` (up to touchdown). ``gnss`` holds the fixes
-    *published* in ``(t_k, t_k+1]`` (measured ``gnss.latency_s`` earlier, up to touchdown; empty when the
+    a flight that ended by an airframe strike, where truth is the state at the strike instant. ``imu`` and
+    ``baro`` hold the samples stamped in ``(t_k, t_k+1]`` (up to a strike). ``gnss`` holds the fixes
+    *published* in ``(t_k, t_k+1]`` (measured ``gnss.latency_s`` earlier, up to a strike; empty when the
     receiver is disabled).
     """
 
@@ -238,6 +242,8 @@ class Plant:
         P[dyn.P_T_IGN_L] = math.inf
         P[dyn.P_MIS_X], P[dyn.P_MIS_Y] = cfg.gimbal.misalignment_rad
         dyn.set_contact_geometry(P, cfg.airframe)
+        dyn.set_leg_geometry(P, cfg.legs)
+        P[dyn.P_DT] = self.dt_s
         self._P = P
         self._MP = massprops_params(
             cfg.airframe, ascent, cfg.ascent_motor.aft_end_from_tail_m, landing, cfg.landing_motor.aft_end_from_tail_m
@@ -256,7 +262,12 @@ class Plant:
         self._flags[dyn.FL_ON_PAD] = 1
         self._x = np.zeros(dyn.NX)
         self._x[dyn.IX_Q] = 1.0
-        self._x[dyn.IX_P + 2] = dyn.cg_from_tail(0.0, P, self._MP, *self._curves())
+        self._x[dyn.IX_P + 2] = dyn.pad_cg_height(0.0, P, self._MP, *self._curves())
+        self._contact: dict | None = None  # values of the first contact after liftoff
+        self._relifts = 0
+        self._aloft = False  # after first contact: every foot above legs.relift_height_m
+        self._rest_since: float | None = None
+        self._t_landing_burnout = math.inf
         self._wind_n = np.zeros(3)
         self._last_u = np.zeros(dyn.NU)
         self._diag = self._evaluate(0.0, self._x, self._last_u)
@@ -307,7 +318,7 @@ class Plant:
         wheel_speed_rad_s : float
             Wheel speed relative to the body, rad/s.
         airborne : bool
-            True: free flight (liftoff considered done, apogee and touchdown armed).
+            True: free flight (liftoff considered done, apogee, first contact and airframe strike armed).
         """
         x = np.zeros(dyn.NX)
         x[dyn.SL_P] = p_n
@@ -320,19 +331,21 @@ class Plant:
         self._flags[dyn.FL_ON_PAD] = 0 if airborne else 1
         self._flags[dyn.FL_APOGEE_ARMED] = 1 if airborne else 0
         self._flags[dyn.FL_TOUCHDOWN_ARMED] = 1 if airborne else 0
+        self._flags[dyn.FL_CONTACT_ARMED] = 1 if airborne else 0
+        self._flags[dyn.FL_CONTACT_DONE] = 0
         self._diag = self._evaluate(self.time_s, self._x, self._last_u)
 
     # ------------------------------------------------------------------ public API
     @property
     def time_s(self) -> float:
-        """Current sim time, s (end of the last tick, or the touchdown/timeout instant once done)."""
+        """Current sim time, s (end of the last tick, or the instant the flight ended once done)."""
         if self._t_end is not None:
             return self._t_end
         return self._k * self.tick_s
 
     @property
     def done(self) -> bool:
-        """True once the flight has ended (touchdown or timeout)."""
+        """True once the flight has ended (:data:`vtvl_common.verdict.END_EVENT` emitted)."""
         return self._done
 
     @property
@@ -356,7 +369,7 @@ class Plant:
             t, [], [], self._truth(t, self._x, self._diag), self._actuators(t, self._x, self._diag), [], False
         )
 
-    def step(self, cmd_moment_b, fire_landing: bool = False) -> TickOutput:
+    def step(self, cmd_moment_b, fire_landing: bool = False, fire_offset_s: float = 0.0) -> TickOutput:
         """Advance one tick ``t_k -> t_k+1``.
 
         Parameters
@@ -366,6 +379,9 @@ class Plant:
             applied through the actuators' delays (eqs. 21, 24).
         fire_landing : bool
             Landing-motor fire command stamped ``t_k`` (latched: a solid motor cannot be stopped).
+        fire_offset_s : float
+            The fire instant after ``t_k``, s, clipped to ``[0, tick)``: the igniter fires then and the
+            ignition delay runs from there (used on the tick the latch is set).
 
         Returns
         -------
@@ -388,15 +404,18 @@ class Plant:
         if fire_landing and not self._landing_latched:
             self._landing_latched = True
             if self.landing is not None:
-                t_ig = t0 + self.cfg.landing_motor.ignition_delay_s
+                off = float(fire_offset_s) if math.isfinite(fire_offset_s) else 0.0
+                t_fire = t0 + min(max(off, 0.0), self.tick_s * (1.0 - 1e-9))
+                t_ig = t_fire + self.cfg.landing_motor.ignition_delay_s
                 self._P[dyn.P_T_IGN_L] = t_ig
+                self._t_landing_burnout = t_ig + self.landing.burn_time_s
                 self._pending += [(t_ig, "landing_ignition"), (t_ig + self.landing.burn_time_s, "landing_burnout")]
                 events.append(
                     Event(
-                        t0,
+                        t_fire,
                         "landing_fire_command",
-                        f"landing motor fire command; ignition at {t_ig:.3f} s",
-                        {"ignition_t_s": t_ig},
+                        f"landing motor fired at {t_fire:.4f} s; ignition at {t_ig:.4f} s",
+                        {"ignition_t_s": t_ig, "fire_t_s": t_fire},
                     )
                 )
             else:
@@ -446,6 +465,7 @@ class Plant:
         X_out = np.empty((nb, dyn.NX))
         D_out = np.empty((nb, dyn.ND))
         ev = np.empty(dyn.EV_SIZE)
+        x_contact = np.empty(dyn.NX)
         status = dyn.integrate_tick(
             x,
             t_bp,
@@ -460,10 +480,11 @@ class Plant:
             X_out,
             D_out,
             ev,
+            x_contact,
         )
         n_done = int(ev[dyn.EV_N_DONE])
-        touchdown = status == 1
-        t_last = float(ev[dyn.EV_TOUCHDOWN_T]) if touchdown else t1
+        touchdown = status == 1  # the airframe struck the ground: the flight ends at that instant
+        t_last = float(ev[dyn.EV_STRIKE_T]) if touchdown else t1
         x_last = X_out[n_done - 1]
         d_last = D_out[n_done - 1]
 
@@ -517,24 +538,48 @@ class Plant:
             else:
                 keep.append((tp, name))
         self._pending = keep
-        if touchdown:
-            events.append(self._touchdown_event(t_last, x_last))
-        elif timeout:
+        if not math.isnan(ev[dyn.EV_CONTACT_T]):
             events.append(
-                Event(
-                    t_last,
-                    "timeout",
-                    f"no touchdown by max_time_s = {max_t:g} s",
-                    {"altitude_m": float(x_last[dyn.IX_P + 2])},
-                )
+                self._contact_event(float(ev[dyn.EV_CONTACT_T]), x_contact, seg_u[int(ev[dyn.EV_CONTACT_ROW])])
             )
+        reason = None
+        if touchdown:
+            events.append(self._strike_event(t_last, x_last))
+            reason = "strike"
+        elif self._contact is not None:
+            foot_z = float(d_last[dyn.DG_FOOT_Z])
+            if not self._aloft and foot_z > self.cfg.legs.relift_height_m:
+                self._aloft = True
+                self._relifts += 1
+                self._rest_since = None
+                events.append(
+                    Event(
+                        t_last,
+                        "relift",
+                        f"lifted off again at {t_last:.3f} s ({self._relifts})",
+                        {"altitude_m": float(x_last[dyn.IX_P + 2]), "count": float(self._relifts)},
+                    )
+                )
+            elif self._aloft and foot_z <= 0.0:
+                self._aloft = False
+            if self._at_rest(t_last, x_last, d_last):
+                if self._rest_since is None:
+                    self._rest_since = t_last
+                if t_last - self._rest_since >= self.cfg.legs.rest_time_s - _TIME_EPS:
+                    reason = "rest"
+            else:
+                self._rest_since = None
+        if reason is None and timeout:
+            reason = "timeout"
+        if reason is not None:
+            events.append(self._end_event(t_last, x_last, reason))
         events.sort(key=lambda e: e.t_s)
 
         self._x = x_last.copy()
         self._diag = d_last.copy()
         self._last_u = seg_u[n_done - 1].copy()
         self._k = k + 1
-        if touchdown or timeout:
+        if reason is not None:
             self._done = True
             self._t_end = t_last
         return TickOutput(
@@ -558,34 +603,111 @@ class Plant:
             vals["impulse_ns"] = float(motor.total_impulse_ns) if motor is not None else 0.0
         return Event(tp, name, f"{name.replace('_', ' ')} at {tp:.3f} s", vals)
 
-    def _touchdown_event(self, t: float, x: np.ndarray) -> Event:
+    def _thrust_pending(self) -> bool:
+        """A motor event (ignition, burnout) is still to come."""
+        return any(name.endswith(("ignition", "burnout")) for _t, name in self._pending)
+
+    def _at_rest(self, t: float, x: np.ndarray, d: np.ndarray) -> bool:
+        """On its feet, still, with no thrust burning or to come (:attr:`LegsConfig.rest_speed_m_s`)."""
+        legs = self.cfg.legs
+        on_feet = float(d[dyn.DG_LEG_FN]) > 0.0
+        still = (
+            float(np.linalg.norm(x[dyn.SL_V])) < legs.rest_speed_m_s
+            and float(np.linalg.norm(x[dyn.SL_W])) < legs.rest_speed_m_s / legs.tip_radius_m
+        )
+        no_thrust = float(d[dyn.DG_THRUST_A] + d[dyn.DG_THRUST_L]) == 0.0 and not self._thrust_pending()
+        return on_feet and still and no_thrust
+
+    def _contact_event(self, t: float, x: np.ndarray, u: np.ndarray) -> Event:
+        """The first contact after liftoff (a foot or the airframe), with the state there."""
         v = x[dyn.SL_V]
-        _h, v_contact, contact_from_tail = dyn.contact_point(t, x, self._P, self._MP, *self._curves())
+        xdot = np.empty(dyn.NX)
+        diag = np.empty(dyn.ND)
+        dyn.evaluate(t, x, u, self._wind_n, False, self._P, self._MP, *self._curves(), self._aero_p, xdot, diag)
+        h_air, v_air, contact_from_tail = dyn.contact_point(t, x, self._P, self._MP, *self._curves())
+        h_foot = dyn.foot_height(t, x, self._P, self._MP, *self._curves())
+        by_legs = bool(h_foot <= h_air)
         speed = float(np.linalg.norm(v))
         tilt = float(tilt_angle(x[dyn.SL_Q]))
-        legs = self.cfg.legs
-        verdict = []
-        if speed > legs.touchdown_speed_limit_m_s:
-            verdict.append("hard")
-        if tilt > legs.touchdown_tilt_limit_rad:
-            verdict.append("tipped over")
-        word = ", ".join(verdict) if verdict else "soft"
+        thrust = float(diag[dyn.DG_THRUST_A] + diag[dyn.DG_THRUST_L])
+        after_burnout = t - self._t_landing_burnout if math.isfinite(self._t_landing_burnout) else math.nan
         vals = {
             "vertical_speed_m_s": float(v[2]),
             "horizontal_speed_m_s": float(math.hypot(v[0], v[1])),
             "speed_m_s": speed,
-            "contact_vertical_speed_m_s": float(v_contact),  # of the airframe's lowest point
-            "contact_from_tail_m": float(contact_from_tail),  # where it touched (0 tail rim .. nose tip)
+            "contact_vertical_speed_m_s": float(v_air),  # of the airframe's lowest point
+            "contact_from_tail_m": float(contact_from_tail) if not by_legs else float(self._P[dyn.P_LEG_Z]),
+            "by": "legs" if by_legs else "airframe",
             "tilt_rad": tilt,
+            "thrust_n": thrust,
+            "weight_n": float(diag[dyn.DG_MASS] * self._P[dyn.P_G]),
+            "after_landing_burnout_s": after_burnout,  # negative: the landing motor was still burning
             "x_m": float(x[dyn.IX_P]),
             "y_m": float(x[dyn.IX_P + 1]),
             "omega_rad_s": float(np.linalg.norm(x[dyn.SL_W])),
-            "hard": 1.0 if speed > legs.touchdown_speed_limit_m_s else 0.0,
-            "tipped": 1.0 if tilt > legs.touchdown_tilt_limit_rad else 0.0,
-            "verdict": word,
         }
-        msg = f"touchdown ({word}) at {t:.4f} s: speed {speed:.2f} m/s, tilt {math.degrees(tilt):.1f} deg"
+        self._contact = vals
+        msg = (
+            f"touchdown ({vals['by']}) at {t:.4f} s: speed {speed:.2f} m/s, tilt {math.degrees(tilt):.1f} deg, "
+            f"thrust {thrust:.1f} N"
+        )
         return Event(t, "touchdown", msg, vals)
+
+    def _strike_event(self, t: float, x: np.ndarray) -> Event:
+        _h, v_contact, where = dyn.contact_point(t, x, self._P, self._MP, *self._curves())
+        vals = {
+            "speed_m_s": float(np.linalg.norm(x[dyn.SL_V])),
+            "contact_vertical_speed_m_s": float(v_contact),
+            "contact_from_tail_m": float(where),
+            "tilt_rad": float(tilt_angle(x[dyn.SL_Q])),
+        }
+        return Event(
+            t, "airframe_strike", f"the airframe struck the ground at {t:.4f} s ({where:.2f} m from the tail)", vals
+        )
+
+    def _end_event(self, t: float, x: np.ndarray, reason: str) -> Event:
+        """``flight_end``: the verdict and everything a report of the landing needs."""
+        legs = self.cfg.legs
+        c = self._contact
+        tilt = float(tilt_angle(x[dyn.SL_Q]))
+        word = vd.decide(
+            reason,
+            first_contact_by_legs=bool(c and c["by"] == "legs"),
+            contact_speed_m_s=c["speed_m_s"] if c else None,
+            contact_tilt_rad=c["tilt_rad"] if c else None,
+            relifts=self._relifts,
+            final_tilt_rad=tilt,
+            speed_limit_m_s=legs.touchdown_speed_limit_m_s,
+            tilt_limit_rad=legs.touchdown_tilt_limit_rad,
+        )
+        vals: dict[str, float | str] = {
+            "verdict": word,
+            "reason": reason,
+            "relifts": float(self._relifts),
+            "final_tilt_rad": tilt,
+            "final_x_m": float(x[dyn.IX_P]),
+            "final_y_m": float(x[dyn.IX_P + 1]),
+            "final_altitude_m": float(x[dyn.IX_P + 2]),
+            "miss_m": float(math.hypot(x[dyn.IX_P], x[dyn.IX_P + 1])),
+        }
+        if c is not None:
+            for key in (
+                "speed_m_s",
+                "vertical_speed_m_s",
+                "horizontal_speed_m_s",
+                "tilt_rad",
+                "thrust_n",
+                "by",
+                "after_landing_burnout_s",
+            ):
+                vals[f"contact_{key}"] = c[key]
+        extra = {
+            "timeout": f"max_time_s = {self.cfg.integration.max_time_s:g} s reached",
+            "strike": "the airframe struck the ground",
+            "rest": "at rest on its legs",
+        }[reason]
+        cs = f"; first contact {c['speed_m_s']:.2f} m/s, tilt {math.degrees(c['tilt_rad']):.1f} deg" if c else ""
+        return Event(t, vd.END_EVENT, f"flight end at {t:.3f} s: {word} ({extra}{cs})", vals)
 
     def _truth(self, t: float, x: np.ndarray, d: np.ndarray) -> Truth:
         return Truth(

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from vtvl_common import verdict as vd
 from vtvl_common.quaternion import tilt_angle
 from vtvl_common.vehicle.config import VehicleConfig
 
@@ -15,7 +16,7 @@ __all__ = ["FlightSummary"]
 
 
 class FlightSummary:
-    """Apogee, touchdown state, events and faults of one flight."""
+    """Apogee, first contact, the end and its verdict, events and faults of one flight."""
 
     def __init__(self, cfg: VehicleConfig):
         self.cfg = cfg
@@ -26,7 +27,8 @@ class FlightSummary:
         self.sim_time_s = 0.0
         self.events: list[dict[str, Any]] = []
         self.faults: list[dict[str, Any]] = []
-        self.touchdown: dict[str, Any] | None = None
+        self.touchdown: dict[str, Any] | None = None  # values of the first contact
+        self.end: dict[str, Any] | None = None  # values of the flight_end event
         self.end_reason = "running"
 
     def update(self, out: Any) -> None:
@@ -49,9 +51,9 @@ class FlightSummary:
             self.faults.append(rec)
         elif name == "touchdown":
             self.touchdown = rec["values"]
-            self.end_reason = "touchdown"
-        elif name == "timeout":
-            self.end_reason = "timeout"
+        elif name == vd.END_EVENT:
+            self.end = rec["values"]
+            self.end_reason = str(values.get("reason", "?"))
         elif name == "apogee" and "altitude_m" in values:
             # the plant locates apogee within the step; prefer it to the tick sample
             self.apogee_m = max(self.apogee_m, float(values["altitude_m"]))
@@ -62,9 +64,10 @@ class FlightSummary:
         if aborted:
             self.end_reason = "aborted"
         td = self.touchdown or {}
+        end = self.end or {}
         res = {
             "end_reason": self.end_reason,
-            "completed": self.end_reason in ("touchdown", "timeout"),
+            "completed": self.end is not None,
             "apogee_m": self.apogee_m,
             "apogee_t_s": self.apogee_t_s,
             "max_speed_m_s": self.max_speed_m_s,
@@ -74,7 +77,14 @@ class FlightSummary:
             "touchdown_horizontal_speed_m_s": td.get("horizontal_speed_m_s"),
             "touchdown_tilt_deg": math.degrees(td["tilt_rad"]) if "tilt_rad" in td else None,
             "touchdown_position_m": [td.get("x_m"), td.get("y_m")] if "x_m" in td else None,
-            "landing": td.get("verdict"),
+            "touchdown_thrust_n": td.get("thrust_n"),
+            "touchdown_after_landing_burnout_s": td.get("after_landing_burnout_s"),
+            "touchdown_by": td.get("by"),
+            "landing": end.get("verdict"),
+            "relifts": int(end.get("relifts", 0)),
+            "final_position_m": [end.get("final_x_m"), end.get("final_y_m")] if "final_x_m" in end else None,
+            "final_tilt_deg": math.degrees(end["final_tilt_rad"]) if "final_tilt_rad" in end else None,
+            "miss_m": end.get("miss_m"),
             "sim_time_s": self.sim_time_s,
             "wall_time_s": wall_time_s,
             "real_time_factor": self.sim_time_s / wall_time_s if wall_time_s > 0 else None,
@@ -89,8 +99,11 @@ class FlightSummary:
         """Human summary line."""
         td = res.get("touchdown_speed_m_s")
         tds = f"touchdown {td:.2f} m/s, tilt {res['touchdown_tilt_deg']:.1f} deg" if td is not None else "no touchdown"
+        if res.get("miss_m") is not None:
+            tds += f", {res['miss_m']:.1f} m from the pad"
         return (
-            f"{res['end_reason']}: apogee {res['apogee_m']:.1f} m at {res['apogee_t_s']:.2f} s, {tds}; "
+            f"{res.get('landing') or res['end_reason']}: apogee {res['apogee_m']:.1f} m at "
+            f"{res['apogee_t_s']:.2f} s, {tds}; "
             f"{res['sim_time_s']:.2f} s sim in {res['wall_time_s']:.2f} s wall "
             f"({res['real_time_factor'] or 0:.1f}x real time), {len(res['faults'])} fault(s)"
         )

@@ -32,7 +32,7 @@ class FaultEvent:
 
 def resolve_inputs(
     barrier: Barrier, t_ns: int, timed_out: bool, timeout_s: float, abort_on_timeout: bool, fire: bool
-) -> tuple[np.ndarray, bool, list[FaultEvent], bool]:
+) -> tuple[np.ndarray, bool, list[FaultEvent], bool, float]:
     """The command for tick ``t_ns``.
 
     Returns
@@ -45,6 +45,11 @@ def resolve_inputs(
         Faults and recoveries to publish.
     keep_going : bool
         False when a timeout ends the run (``abort_on_timeout``).
+    fire_offset_s : float
+        The fire instant after ``t_ns`` (s) carried by this tick's /guidance/motor (0.0 without one); the
+        plant uses it on the tick the latch is first set.
+
+    The /guidance/motor value offered to the barrier is the fire offset (s, ``motor_fire_offset``) or None.
     """
     events: list[FaultEvent] = []
     if timed_out:
@@ -60,7 +65,7 @@ def resolve_inputs(
                 )
             )
         if abort_on_timeout:
-            return np.zeros(3), fire, events, False
+            return np.zeros(3), fire, events, False, 0.0
     values, recovered = barrier.take(t_ns)
     for topic in recovered:
         events.append(
@@ -80,4 +85,5 @@ def resolve_inputs(
             )
         )
         cmd = np.zeros(3)
-    return cmd, fire or bool(values.get(MOTOR)), events, True
+    mot = values.get(MOTOR)
+    return cmd, fire or mot is not None, events, True, float(mot) if mot is not None else 0.0

@@ -51,6 +51,7 @@ from vtvl_bringup.launch.open_loop import OpenLoopCommander, OpenLoopConfig
 from vtvl_common.geodesy import enu_to_geodetic
 from vtvl_common.params import from_flat, load_params_file
 from vtvl_common.vehicle.config import VehicleConfig
+from vtvl_common.verdict import END_EVENT
 from vtvl_nav.config import NavConfig
 from vtvl_nav.evaluation import N_NAV, anees, chi2_bounds, compute_errors, flight_window, phase_masks, run_metrics
 from vtvl_nav.gnss import gnss_sample
@@ -75,7 +76,7 @@ __all__ = [
     "make_executor",
 ]
 
-END_EVENTS = ("touchdown", "timeout")
+END_EVENTS = (END_EVENT,)
 EXCITED_OPEN_LOOP = {"moment_amplitude_nm": (0.004, -0.003, 0.0005), "moment_frequency_hz": 1.3}
 
 
@@ -262,7 +263,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         "seed": spec.seed,
         "liftoff_t_s": window[0],
         "end_t_s": window[1],
-        "end_event": next((e.name for e in evs if e.name in END_EVENTS), None),
+        "end_reason": next((e.values.get("reason") for e in evs if e.name in END_EVENTS), None),
         "apogee_m": float(z.max()) if len(z) else None,
         "filters": {},
     }

@@ -34,6 +34,7 @@ import numpy as np
 from vtvl_bringup.record import bag as bagmod
 from vtvl_common.lockstep import ExactSync
 from vtvl_common.params import from_flat, load_params_file
+from vtvl_common.verdict import END_EVENT
 from vtvl_nav.config import NavConfig
 from vtvl_nav.evaluation import (
     DEG,
@@ -72,7 +73,7 @@ __all__ = [
 
 #: filter name -> "module:Class" of its core (a "module:Class" string is accepted as a name as well)
 FILTERS = {"riekf": "vtvl_nav.riekf:RIEKF", "ekf": "vtvl_nav.ekf:QuaternionEKF"}
-END_EVENTS = ("touchdown", "timeout")  # as the node (vtvl_nav.nodes.common)
+END_EVENTS = (END_EVENT,)  # as the node (vtvl_nav.nodes.common)
 INPUT_TOPICS = ("/clock", "/imu", "/baro", "/gnss/fix", "/gnss/vel", "/vehicle/events")
 
 

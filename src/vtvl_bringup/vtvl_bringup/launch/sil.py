@@ -347,7 +347,15 @@ def format_summary(s: dict[str, Any]) -> str:
             f"touchdown:  {f('touchdown_speed_m_s', '.2f', ' m/s')} "
             f"(vertical {f('touchdown_vertical_speed_m_s', '.2f')}, horizontal "
             f"{f('touchdown_horizontal_speed_m_s', '.2f')} m/s), tilt {f('touchdown_tilt_deg', '.1f', ' deg')}, "
-            f"at x {pos[0]:.2f} m, y {pos[1]:.2f} m — {s.get('landing', '?')}"
+            f"at x {pos[0]:.2f} m, y {pos[1]:.2f} m, by the {s.get('touchdown_by') or '?'}, "
+            f"thrust {f('touchdown_thrust_n', '.1f', ' N')}"
+        )
+    if s.get("landing") is not None:
+        fp = s.get("final_position_m") or [float("nan")] * 2
+        lines.append(
+            f"verdict:    {s['landing'].upper()} — ended {s.get('end_reason')}, {s.get('relifts', 0)} re-liftoff(s), "
+            f"final tilt {f('final_tilt_deg', '.1f', ' deg')}, at x {fp[0]:.2f} m, y {fp[1]:.2f} m "
+            f"({f('miss_m', '.2f', ' m')} from the pad)"
         )
     lines += [
         f"sim time:   {f('sim_time_s', '.2f', ' s')}   wall time: {f('wall_time_s', '.2f', ' s')}   "

@@ -7,6 +7,7 @@ built from the tick index (``k * tick_ns``) so that stamps compare exactly.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -25,6 +26,8 @@ BODY_FRAME = "base_link"
 
 #: joint names of /truth/actuators, in order
 ACTUATOR_JOINTS = ("gimbal_x", "gimbal_y", "wheel", "ascent_motor", "landing_motor")
+#: joint carrying the fire instant inside the tick (s after the stamp) on /guidance/motor
+FIRE_OFFSET_JOINT = "landing_motor_fire_offset"
 #: joint name of the landing-motor fire command on /guidance/motor
 LANDING_MOTOR_JOINT = "landing_motor"
 #: joint name of the wheel encoder on /wheel/encoder
@@ -185,12 +188,17 @@ def cmd_array(m: Vector3Stamped) -> np.ndarray:
     return np.array([m.vector.x, m.vector.y, m.vector.z])
 
 
-def motor_msg(t_ns: int, fire: bool) -> JointState:
-    """/guidance/motor: joint ``landing_motor``, position 1.0 = fire (latched by the sim), 0.0 = hold."""
+def motor_msg(t_ns: int, fire: bool, fire_offset_s: float = 0.0) -> JointState:
+    """/guidance/motor: joint ``landing_motor``, position 1.0 = fire (latched by the sim), 0.0 = hold; joint
+    ``landing_motor_fire_offset`` (present when firing), position = the fire instant after the stamp, s, in
+    ``[0, tick)`` (an igniter fires when the flight computer says, not on the tick grid)."""
     m = JointState()
     m.header.stamp = stamp(t_ns)
     m.name = [LANDING_MOTOR_JOINT]
     m.position = [1.0 if fire else 0.0]
+    if fire:
+        m.name.append(FIRE_OFFSET_JOINT)
+        m.position.append(float(fire_offset_s))
     return m
 
 
@@ -200,6 +208,20 @@ def motor_fire(m: JointState) -> bool:
         if name == LANDING_MOTOR_JOINT:
             return bool(pos >= 0.5)
     return False
+
+
+def motor_fire_offset(m: JointState) -> float | None:
+    """The fire instant after the stamp (s) of a /guidance/motor message, or None when it does not fire.
+
+    A fire command without the offset joint fires at the stamp (0.0); a non-finite or negative offset too.
+    """
+    if not motor_fire(m):
+        return None
+    for name, pos in zip(m.name, m.position):
+        if name == FIRE_OFFSET_JOINT:
+            off = float(pos)
+            return off if math.isfinite(off) and off > 0.0 else 0.0
+    return 0.0
 
 
 # -- GNSS (/gnss/fix, /gnss/vel) ---------------------------------------------------------------------------

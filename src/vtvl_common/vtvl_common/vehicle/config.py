@@ -119,13 +119,44 @@ class WheelConfig:
 
 @dataclass(frozen=True)
 class LegsConfig:
-    """Landing legs / ground contact."""
+    """Landing legs: spring-damper feet with Coulomb friction (docs/physics.md, "Ground contact"), and the limits
+    of the landing verdict (:mod:`vtvl_common.verdict`)."""
 
+    count: int = spec(
+        4,
+        "-",
+        0,
+        8,
+        "number of legs, equally spaced in azimuth (leg 0 on body +x); 0: none, the airframe meets the ground",
+    )
+    tip_radius_m: float = spec(
+        0.25, "m", 0.0, 5.0, "distance of each foot from the centre line (half the leg span)", lo_open=True
+    )
+    tip_below_tail_m: float = spec(
+        0.04, "m", 0.0, 2.0, "height of the tail above the feet, legs unloaded", lo_open=True
+    )
+    stiffness_n_m: float = spec(600.0, "N/m", 0.0, 1e6, "spring rate of one leg at its foot", lo_open=True)
+    damping_n_s_m: float = spec(10.0, "N*s/m", 0.0, 1e5, "damping of one leg at its foot (Kelvin-Voigt)")
+    friction_coefficient: float = spec(0.5, "-", 0.0, 3.0, "Coulomb friction coefficient of a foot on the ground")
     touchdown_speed_limit_m_s: float = spec(
-        1.5, "m/s", 0.0, 100.0, "touchdown speed above which the landing is reported hard"
+        1.5, "m/s", 0.0, 100.0, "first-contact speed above which the landing is reported hard"
     )
     touchdown_tilt_limit_rad: float = spec(
-        10.0 * DEG, "rad", 0.0, math.pi, "tilt above which the landing is reported tipped over"
+        10.0 * DEG, "rad", 0.0, math.pi, "tilt at first contact above which the landing is reported hard"
+    )
+    relift_height_m: float = spec(
+        0.05,
+        "m",
+        0.0,
+        10.0,
+        "after first contact, all feet this high above the ground counts as a re-liftoff",
+        lo_open=True,
+    )
+    rest_speed_m_s: float = spec(
+        0.05, "m/s", 0.0, 10.0, "CG speed below which the vehicle on its legs counts as at rest", lo_open=True
+    )
+    rest_time_s: float = spec(
+        0.2, "s", 0.0, 10.0, "how long the vehicle must stay at rest (motors out) for the flight to end"
     )
 
 
@@ -227,7 +258,9 @@ class IntegrationConfig:
 
     tick_s: float = spec(0.02, "s", 0.001, 0.1, "lockstep tick Tc (DESIGN.md §6)")
     physics_dt_s: float = spec(0.002, "s", 1e-5, 0.002, "maximum RK4 step (>= 500 Hz)")
-    max_time_s: float = spec(60.0, "s", 0.1, 3600.0, "flight ends at this sim time if it has not touched down")
+    max_time_s: float = spec(
+        60.0, "s", 0.1, 3600.0, "flight ends at this sim time if it has not come to rest on the ground"
+    )
     pad_hold_s: float = spec(
         2.0, "s", 0.0, 600.0, "time on the pad before the ascent motor ignites (navigation aligns meanwhile)"
     )

@@ -25,6 +25,7 @@ from vtvl_common.ros import conversions as cv
 from vtvl_common.ros.params import declare_schema, read_schema
 from vtvl_common.ros.qos import LOCKSTEP_QOS
 from vtvl_common.ros.spin import spin_node
+from vtvl_common.verdict import END_EVENT
 from vtvl_nav.config import NavConfig
 from vtvl_nav.gnss import gnss_sample
 from vtvl_nav.interface import FilterCore
@@ -33,7 +34,7 @@ from vtvl_nav.outputs import bias_covariances, odom_covariances
 from vtvl_nav.ticks import TickAssembler
 from vtvl_nav.warmup import warm_up
 
-END_EVENTS = ("touchdown", "timeout")
+END_EVENTS = (END_EVENT,)
 
 
 class NavNode(Node):
