@@ -83,6 +83,22 @@ def main(argv: list[str] | None = None) -> int:
         metavar="KEY=VALUE",
         help="navigation parameter, e.g. baro.noise_std_pa=3.0 (default: matched to the vehicle's sensors)",
     )
+    ap.add_argument(
+        "--guidance",
+        default="none",
+        choices=sil.GUIDANCE,
+        help="guidance node: none (upright setpoint, no landing burn), trajectory (paper 5.2: landing trajectory "
+        "optimisation, the fire instant included), ignition (5.1: optimal ignition time, vertical burn); needs "
+        "a --controller law",
+    )
+    ap.add_argument(
+        "--guidance-set",
+        type=_kv,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="guidance parameter, e.g. trajectory.max_tilt_rad=0.3 or ascent.max_tilt_rad=0.05",
+    )
     ap.add_argument("--gnss", action="store_true", help="carry a GNSS receiver (vehicle gnss.enabled) and use it")
     ap.add_argument(
         "--open-loop",
@@ -131,6 +147,8 @@ def main(argv: list[str] | None = None) -> int:
         nav_overrides=dict(a.nav_set),
         open_loop=dict(a.open_loop),
         control_overrides=dict(a.control_set),
+        guidance=a.guidance,
+        guidance_overrides=dict(a.guidance_set),
         bag=a.bag,
         record=not a.no_bag,
         run_dir=a.run_dir,

@@ -150,3 +150,17 @@ def skew(a: np.ndarray) -> np.ndarray:
     out[2, 0] = -a[1]
     out[2, 1] = a[0]
     return out
+
+
+def shortest_arc(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Unit quaternion of the shortest rotation taking unit vector ``u`` onto unit vector ``v``."""
+    u = np.asarray(u, dtype=float)
+    v = np.asarray(v, dtype=float)
+    c = float(np.dot(u, v))
+    if c < -1.0 + 1e-12:  # antiparallel: any perpendicular axis
+        axis = np.cross(u, [1.0, 0.0, 0.0])
+        if np.linalg.norm(axis) < 1e-6:
+            axis = np.cross(u, [0.0, 1.0, 0.0])
+        axis /= np.linalg.norm(axis)
+        return np.array([0.0, *axis])
+    return normalize(np.array([1.0 + c, *np.cross(u, v)]))

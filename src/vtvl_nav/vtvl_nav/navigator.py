@@ -42,7 +42,7 @@ import numpy as np
 from numba import njit
 
 from vtvl_common.earth import G0_M_S2, earth_rate_n
-from vtvl_common.quaternion import mul, normalize, rotate_inv
+from vtvl_common.quaternion import mul, normalize, rotate_inv, shortest_arc
 
 from .config import NavConfig
 from .interface import ERR, FilterCore, NavState, Tick
@@ -81,18 +81,6 @@ COUNTER_NAMES = (
     "gnss_stale",
     "degraded_ticks",
 )
-
-
-def _shortest_arc(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Unit quaternion of the shortest rotation taking unit vector ``u`` onto unit vector ``v``."""
-    c = float(np.dot(u, v))
-    if c < -1.0 + 1e-12:  # antiparallel: any perpendicular axis
-        axis = np.cross(u, [1.0, 0.0, 0.0])
-        if np.linalg.norm(axis) < 1e-6:
-            axis = np.cross(u, [0.0, 1.0, 0.0])
-        axis /= np.linalg.norm(axis)
-        return np.array([0.0, *axis])
-    return normalize(np.array([1.0 + c, *np.cross(u, v)]))
 
 
 def align_stationary(
@@ -134,7 +122,7 @@ def align_stationary(
     fbar = np.asarray(mean_accel_b, dtype=np.float64)
     fnorm = float(np.linalg.norm(fbar))
     u = fbar / fnorm
-    q_tilt = _shortest_arc(u, np.array([0.0, 0.0, 1.0]))
+    q_tilt = shortest_arc(u, np.array([0.0, 0.0, 1.0]))
     psi = cfg.site.pad_heading_rad
     q_yaw = np.array([math.cos(0.5 * psi), 0.0, 0.0, math.sin(0.5 * psi)])
     q = normalize(mul(q_yaw, q_tilt))

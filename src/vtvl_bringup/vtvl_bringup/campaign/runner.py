@@ -50,14 +50,18 @@ def iter_outputs(plant: Plant, commander: Any | None, vehicle: VehicleConfig) ->
         yield out
         if out.done:
             return
+        offset = 0.0
         if commander is None:
             cmd = np.zeros(3)
         else:
             if hasattr(commander, "observe"):
                 commander.observe(k, out)
-            cmd, f = commander.step((k * tick_ns) * 1e-9)
+            res = commander.step((k * tick_ns) * 1e-9)
+            cmd, f = res[0], res[1]
+            if f and not fire and len(res) > 2:
+                offset = float(res[2])  # the fire instant inside this tick (guidance)
             fire = fire or bool(f)
-        out = plant.step(np.asarray(cmd, dtype=float), fire)
+        out = plant.step(np.asarray(cmd, dtype=float), fire, offset)
         k += 1
 
 
@@ -145,10 +149,24 @@ class ClosedLoop:
         Keyword arguments of :meth:`vtvl_nav.navigator.Navigator.start_in_flight` (a start in the air).
     config_dir : Path, optional
         Folder the motor paths are relative to.
+    guidance : {"trajectory", "ignition"} or None
+        Fly the mission with :class:`vtvl_guidance.mission.Guidance` (its setpoint feeds the control loop, it
+        fires the landing motor), as ``run_sil.py --guidance``; None: the control loop's default setpoint.
+    guidance_overrides : dict, optional
+        ``GuidanceConfig`` keys, as ``--guidance-set``.
     """
 
     def __init__(
-        self, vehicle, nav: str, controller: str, nav_cfg=None, control_overrides=None, config_dir=None, nav_start=None
+        self,
+        vehicle,
+        nav: str,
+        controller: str,
+        nav_cfg=None,
+        control_overrides=None,
+        config_dir=None,
+        nav_start=None,
+        guidance: str | None = None,
+        guidance_overrides=None,
     ):
         from vtvl_bringup.campaign.nav import NodeTicks
         from vtvl_bringup.campaign.nav_eval import make_core
@@ -172,6 +190,16 @@ class ClosedLoop:
         self.commands: list = []
         self.nav_states: list = []
         self._cmd = np.zeros(3)
+        self._fire = (False, 0.0)
+        self.guidance = None
+        self.guidance_outputs: list = []
+        if guidance is not None:
+            from vtvl_guidance.config import GuidanceConfig
+            from vtvl_guidance.mission import Guidance
+            from vtvl_guidance.model import GuidanceModel
+
+            gcfg = from_flat(GuidanceConfig, {"scheme": guidance, **(guidance_overrides or {})}, source="guidance")
+            self.guidance = Guidance(GuidanceModel.from_config(vehicle, Path(config_dir or Path.cwd())), gcfg)
 
     def observe(self, k: int, out) -> None:
         """Tick k's plant output: the nav estimate stamped on the tick, then the control loop's command."""
@@ -193,12 +221,25 @@ class ClosedLoop:
             p, v, q, w = as_sent(s.p_n, s.v_n, s.q_nb, s.omega_b)
             degraded = s.mode == "degraded" and self.nav_kind in ("riekf", "ekf")
         nav = NavInput(t_ns * 1e-9, p, v, q, w, float(out.actuators.wheel_speed_rad_s), degraded)
-        cmd = self.loop.step(nav, _default_setpoint())
+        sp = _default_setpoint()
+        if self.guidance is not None:
+            from vtvl_guidance.mission import NavEstimate
+
+            from vtvl_control.interface import Setpoint
+
+            g = self.guidance.step(
+                NavEstimate(t_ns * 1e-9, p, v, q, w, degraded),
+                [(float(s.t_s), np.array([float(x) for x in s.accel_m_s2])) for s in out.imu],
+            )
+            self.guidance_outputs.append(g)
+            sp = Setpoint("attitude", g.q_nd, g.omega_d_b, landing_ignition_s=g.landing_ignition_s)
+            self._fire = (g.fire or self._fire[0], g.fire_offset_s if g.fire else self._fire[1])
+        cmd = self.loop.step(nav, sp)
         self.commands.append(cmd)
         self._cmd = np.array([float(x) for x in cmd.moment_b_nm])
 
     def step(self, t_s: float):
-        return self._cmd, False
+        return self._cmd, self._fire[0], self._fire[1]
 
 
 def _default_setpoint():

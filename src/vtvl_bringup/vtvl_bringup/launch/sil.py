@@ -48,6 +48,12 @@ RECORDED_TOPICS = {
 GNSS_TOPICS = {"/gnss/fix": "sensor_msgs/msg/NavSatFix", "/gnss/vel": "geometry_msgs/msg/TwistWithCovarianceStamped"}
 NAV_TOPICS = {"/nav/odom": "nav_msgs/msg/Odometry"}
 FILTER_TOPICS = {"/nav/imu_bias": "sensor_msgs/msg/Imu", "/nav/status": "diagnostic_msgs/msg/DiagnosticArray"}
+GUIDANCE_TOPICS = {
+    "/guidance/setpoint": "trajectory_msgs/msg/MultiDOFJointTrajectory",
+    "/guidance/status": "diagnostic_msgs/msg/DiagnosticArray",
+}
+#: --guidance choices: none (the control loop's default setpoint), the §5.2 trajectory optimisation, the §5.1 ignition
+GUIDANCE = ("none", "trajectory", "ignition")
 SIM_TOPICS = ("/clock", "/imu", "/baro", "/truth/odom", "/truth/actuators", "/wheel/encoder", "/vehicle/events")
 
 
@@ -63,6 +69,8 @@ class SilOptions:
     nav_overrides: dict[str, Any] = field(default_factory=dict)
     open_loop: dict[str, Any] = field(default_factory=dict)
     control_overrides: dict[str, Any] = field(default_factory=dict)
+    guidance: str = "none"
+    guidance_overrides: dict[str, Any] = field(default_factory=dict)
     bag: Path | None = None
     record: bool = True
     run_dir: Path | None = None
@@ -96,6 +104,12 @@ def prepare(opts: SilOptions) -> Prepared:
         )
     if opts.nav not in NAVS:
         raise ConfigError("--nav", "", f"unknown navigation {opts.nav!r}; choose from {NAVS}")
+    if opts.guidance not in GUIDANCE:
+        raise ConfigError("--guidance", "", f"unknown guidance {opts.guidance!r}; choose from {', '.join(GUIDANCE)}")
+    if opts.guidance != "none" and not is_feedback(opts.controller):
+        raise ConfigError(
+            "--guidance", "", "guidance flies through a control law: choose one with --controller (e.g. lqr_d_td)"
+        )
     sources = [paths.default_vehicle_config(), *opts.config_files]
     flat: dict[str, Any] = {}
     origin: dict[str, Path] = {}
@@ -153,12 +167,20 @@ def prepare(opts: SilOptions) -> Prepared:
             raise ConfigError("--controller", "", str(exc)) from None
         ctrl_flat = {**flatten(ctrl), **{f"vehicle.{k}": v for k, v in flatten(vehicle).items()}}
         ctrl_flat["use_nav_status"] = opts.nav in ("riekf", "ekf")
+        ctrl_flat["use_setpoint"] = opts.guidance != "none"
+    guid_flat: dict[str, Any] = {}
+    if opts.guidance != "none":
+        from vtvl_guidance.config import GuidanceConfig
+
+        gcfg = from_flat(GuidanceConfig, {"scheme": opts.guidance, **opts.guidance_overrides}, source="--guidance-set")
+        guid_flat = {**flatten(gcfg), **{f"vehicle.{k}": v for k, v in flatten(vehicle).items()}}
     params = {
         "vtvl_sim": flatten(vehicle),
         "run": flatten(run),
         "vtvl_open_loop": flatten(ol),
         "vtvl_nav": flatten(nav),
         "vtvl_control": ctrl_flat,
+        "vtvl_guidance": guid_flat,
     }
     return Prepared(vehicle, sources, params)
 
@@ -182,13 +204,17 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     with_ctrl = opts.controller != "none"
     with_nav = opts.nav != "none"
     feedback = is_feedback(opts.controller)
-    inputs = (["/control/cmd"] if with_ctrl else []) + (["/guidance/motor"] if opts.controller == "open_loop" else [])
+    with_guid = opts.guidance != "none"
+    inputs = (["/control/cmd"] if with_ctrl else []) + (
+        ["/guidance/motor"] if opts.controller == "open_loop" or with_guid else []
+    )
     inputs += ["/nav/odom"] if with_nav else []
     # who must be matched before tick 0: the recorder on every sim topic, the controller and nav on theirs
     sim_topics = list(SIM_TOPICS) + (list(GNSS_TOPICS) if prep.vehicle.gnss.enabled else [])
     want = {t: int(opts.record) for t in sim_topics}
     want["/clock"] += int(opts.controller == "open_loop")
     want["/wheel/encoder"] += int(feedback)
+    want["/imu"] += int(with_guid)
     if opts.nav == "truth":
         want["/truth/odom"] += 1
     elif with_nav:
@@ -200,6 +226,7 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     recorded.update(GNSS_TOPICS if prep.vehicle.gnss.enabled else {})
     recorded.update(NAV_TOPICS if with_nav else {})
     recorded.update(FILTER_TOPICS if opts.nav in ("riekf", "ekf") else {})
+    recorded.update(GUIDANCE_TOPICS if with_guid else {})
     run_params = dict(prep.params["run"])
     run_params.update(
         {
@@ -216,6 +243,7 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
         "vtvl_open_loop": prep.params["vtvl_open_loop"],
         "vtvl_nav": prep.params["vtvl_nav"],
         "vtvl_control": prep.params["vtvl_control"],
+        "vtvl_guidance": prep.params["vtvl_guidance"],
         "vtvl_recorder": {"bag_path": str(bag), "topics": list(recorded), "types": list(recorded.values())},
     }
     params_file = run_dir / "params.yaml"
@@ -249,6 +277,8 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
         elif feedback:
             exe = f"vtvl_control_{control_registry.family_of(opts.controller)}"
             graph.start("control", [executable(exe), *ros], stop_order=1)
+        if with_guid:
+            graph.start("guidance", [executable("vtvl_guidance"), *ros], stop_order=1)
         sim = graph.start("sim", [executable("vtvl_sim"), *ros], expected_exit=True, on_line=bar.feed)
         sim_rc = graph.wait(sim, opts.wall_timeout_s, stop)
     finally:

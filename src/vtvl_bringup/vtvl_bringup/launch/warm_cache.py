@@ -28,6 +28,10 @@ def main() -> None:
             plant.step(np.zeros(3), False)
     for core in (RIEKF, QuaternionEKF):
         warm_up(core, NavConfig())
+    from vtvl_guidance.mission import Guidance
+    from vtvl_guidance.model import GuidanceModel
+
+    Guidance(GuidanceModel.from_config(VehicleConfig(), paths.config_dir())).warm_up()
     print(f"warm_cache: numba kernels compiled and cached in {time.monotonic() - t0:.1f} s")
 
 

@@ -390,3 +390,24 @@ def control_status_msg(
     st.values += [KeyValue(key=str(k), value=str(v)) for k, v in counters.items()]
     m.status = [st]
     return m
+
+
+def guidance_status_msg(t_ns: int, scheme: str, phase: str, values: Mapping[str, object]) -> DiagnosticArray:
+    """/guidance/status: one DiagnosticStatus ``name = guidance/<scheme>``, ``message`` = the flight phase (PAD,
+    ASCENT, COAST, DESCENT, LANDING_BURN, TOUCHDOWN, ABORT), level 0 except ABORT (2); values: what the tick's
+    guidance computed (plan cost, solve time, thrust scale, ...)."""
+    m = DiagnosticArray()
+    m.header.stamp = stamp(t_ns)
+    st = DiagnosticStatus(name=f"guidance/{scheme}", message=phase, hardware_id="vtvl_guidance")
+    st.level = bytes([2 if phase == "ABORT" else 0])
+    st.values = [KeyValue(key=str(k), value=_fmt(v)) for k, v in values.items()]
+    m.status = [st]
+    return m
+
+
+def guidance_status_fields(m: DiagnosticArray) -> tuple[int, str, dict[str, str]]:
+    """``(t_ns, phase, values)`` of a /guidance/status message."""
+    st = m.status[0] if m.status else None
+    if st is None:
+        return stamp_ns(m.header.stamp), "", {}
+    return stamp_ns(m.header.stamp), st.message, {kv.key: kv.value for kv in st.values}

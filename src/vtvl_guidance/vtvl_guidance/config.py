@@ -1,0 +1,115 @@
+"""Parameters of the guidance node (schema: unit, range, meaning; ROS-free)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from vtvl_common.params import spec
+
+from .trajectory import TrajectoryConfig
+
+__all__ = ["AscentConfig", "PhaseConfig", "TrajectorySection", "IgnitionSection", "GuidanceConfig"]
+
+DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class AscentConfig:
+    """Ascent guidance (§5.2, last paragraph): a horizontal position loop -> acceleration -> attitude."""
+
+    position_gain_1_s2: float = spec(0.25, "1/s^2", 0.0, 100.0, "horizontal acceleration per m of position error")
+    velocity_gain_1_s: float = spec(1.0, "1/s", 0.0, 100.0, "horizontal acceleration per m/s of velocity error")
+    max_tilt_rad: float = spec(
+        4.0 * DEG, "rad", 0.0, 0.5, "largest commanded tilt (the angle of attack the 5 deg gimbal can hold)"
+    )
+    target_x_m: float = spec(0.0, "m", -1000.0, 1000.0, "horizontal position to climb over (east)")
+    target_y_m: float = spec(0.0, "m", -1000.0, 1000.0, "horizontal position to climb over (north)")
+
+
+@dataclass(frozen=True)
+class PhaseConfig:
+    """Flight-phase detection from the estimate and the accelerometer (not from truth or the sim's events)."""
+
+    liftoff_accel_g: float = spec(
+        1.3, "-", 1.01, 5.0, "specific force (g) that means the ascent motor lifts the vehicle"
+    )
+    burnout_accel_g: float = spec(0.6, "-", 0.05, 1.0, "specific force (g) below which the ascent motor is out")
+    samples: int = spec(4, "-", 1, 100, "consecutive IMU samples a phase change needs")
+    min_ascent_s: float = spec(0.5, "s", 0.0, 10.0, "no burnout is declared earlier than this after liftoff")
+    touchdown_speed_m_s: float = spec(0.5, "m/s", 0.0, 10.0, "after the landing burn: at rest below this speed")
+    touchdown_accel_g: float = spec(3.0, "-", 1.5, 100.0, "after the landing burn: an impact above this (g)")
+    abort_invalid_s: float = spec(0.5, "s", 0.0, 10.0, "estimate invalid or degraded this long -> ABORT")
+
+
+@dataclass(frozen=True)
+class TrajectorySection:
+    """Landing trajectory optimisation (§5.2; :mod:`vtvl_guidance.trajectory`)."""
+
+    nodes: int = spec(20, "-", 4, 200, "node intervals over the rest of the burn")
+    max_tilt_rad: float = spec(20.0 * DEG, "rad", 0.0, 1.2, "largest tilt of the thrust (coning included)")
+    max_turn_rate_rad_s: float = spec(
+        2.0, "rad/s", 0.01, 20.0, "largest turn rate of the mean thrust direction (eq. 56)"
+    )
+    upright_s: float = spec(0.6, "s", 0.0, 3.0, "the thrust points straight up over the last part of the burn (eq. 55)")
+    aim_height_m: float = spec(0.05, "m", 0.0, 2.0, "feet above the ground at burnout (the fall after it is short)")
+    pad_weight_1_s2: float = spec(0.02, "1/s^2", 0.0, 100.0, "cost of the miss distance, (m/s)^2 per m^2")
+    smooth_weight_s2: float = spec(0.01, "s^2", 0.0, 100.0, "cost of changes of the mean thrust acceleration")
+    ground_penalty_m_s2: float = spec(2000.0, "m/s^2", 0.0, 1e7, "cost per m of the CG below the ground before burnout")
+    shed_weight_s3: float = spec(0.01, "s^3", 0.0, 100.0, "cost of the vertical thrust given up (squared, per second)")
+    cone_rate_rad_s: float = spec(2.0, "rad/s", 0.1, 20.0, "azimuth rate of the coning that realises a relaxed thrust")
+    lead_s: float = spec(0.1, "s", 0.0, 1.0, "the coning azimuth is commanded this far ahead (actuator and loop lag)")
+    replan_ticks: int = spec(1, "-", 1, 50, "replan every this many ticks during the burn (1 = 50 Hz)")
+    fire_candidates: int = spec(4, "-", 1, 20, "fire instants tried inside the coming tick")
+    lookahead_ticks: int = spec(2, "-", 1, 20, "later ticks the fire-now candidate must beat")
+    motor_scatter_sigma: float = spec(
+        0.02, "-", 0.0, 0.2, "std of the landing motor's impulse (for the expected cost of a fire instant)"
+    )
+
+    def to_trajectory_config(self) -> TrajectoryConfig:
+        return TrajectoryConfig(
+            nodes=self.nodes,
+            max_tilt_rad=self.max_tilt_rad,
+            max_turn_rate_rad_s=self.max_turn_rate_rad_s,
+            upright_s=self.upright_s,
+            aim_height_m=self.aim_height_m,
+            pad_weight_1_s2=self.pad_weight_1_s2,
+            smooth_weight_s2=self.smooth_weight_s2,
+            ground_penalty_m_s2=self.ground_penalty_m_s2,
+            shed_weight_s3=self.shed_weight_s3,
+            cone_rate_rad_s=self.cone_rate_rad_s,
+            lead_s=self.lead_s,
+        )
+
+
+@dataclass(frozen=True)
+class IgnitionSection:
+    """Optimal ignition time (§5.1; :mod:`vtvl_guidance.ignition`)."""
+
+    interpolant: str = spec(
+        "linear",
+        "",
+        doc="gamma table interpolant: the paper's nearest neighbour or linear",
+        choices=("nearest", "linear"),
+    )
+    height_max_m: float = spec(120.0, "m", 5.0, 5000.0, "table range: height of the CG above the pad")
+    speed_max_m_s: float = spec(45.0, "m/s", 1.0, 500.0, "table range: descent speed")
+    height_points: int = spec(61, "-", 5, 1000, "table points in height")
+    speed_points: int = spec(46, "-", 5, 1000, "table points in speed")
+
+
+@dataclass(frozen=True)
+class GuidanceConfig:
+    """Parameters of node ``vtvl_guidance``."""
+
+    scheme: str = spec(
+        "trajectory",
+        "",
+        doc="landing guidance: §5.1 optimal ignition time with a vertical burn, or §5.2 trajectory optimisation",
+        choices=("ignition", "trajectory"),
+    )
+    config_dir: str = spec("", "", doc="folder the vehicle's motor paths are relative to ('' = working dir)")
+    ascent: AscentConfig = field(default_factory=AscentConfig)
+    phases: PhaseConfig = field(default_factory=PhaseConfig)
+    trajectory: TrajectorySection = field(default_factory=TrajectorySection)
+    ignition: IgnitionSection = field(default_factory=IgnitionSection)

@@ -1,0 +1,295 @@
+"""The mission core: phases, ascent guidance, the fire decision and the landing burn, one call per tick.
+
+:class:`Guidance` is what the guidance node and the in-process runner call: ``step(t, nav, imu) -> GuidanceOutput``
+with the tick's navigation estimate and accelerometer samples. It owns
+
+* the phase machine (:mod:`.phases`),
+* the ascent guidance (§5.2, last paragraph): a horizontal position loop over the target (the pad) whose
+  acceleration command sets the thrust direction, tilt-limited, desired rate 0,
+* the landing scheme: ``trajectory`` (§5.2 convexified, :mod:`.trajectory`: the fire instant and the thrust
+  direction both from the optimisation, re-planned during the burn) or ``ignition`` (§5.1, :mod:`.ignition`: the
+  fire instant from the γ table, a vertical burn),
+* the thrust estimator: the delivered thrust from the accelerometer (the motor's real impulse is only known once it
+  burns), which re-scales the planner's thrust curve, and the ignition instant detected from the thrust onset.
+
+The setpoint is an attitude (``q_nd``, ``omega_d``): the direction of the thrust to fly. The roll about the thrust
+axis is left where it is (the shortest rotation from the current attitude).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vtvl_common.quaternion import mul, rotate, rotate_inv, shortest_arc
+
+from .config import GuidanceConfig
+from .model import G, GuidanceModel
+from .phases import PhaseMachine
+from .trajectory import BurnPlan, ConingRealiser, LandingOptimizer, coast
+
+__all__ = ["NavEstimate", "GuidanceOutput", "ThrustEstimator", "Guidance"]
+
+_UP = np.array([0.0, 0.0, 1.0])
+#: three-point Gauss-Hermite rule for E[f(s)], s ~ N(1, sigma^2): nodes 1 + k sigma, weights
+_GH = ((-math.sqrt(3.0), 1.0 / 6.0), (0.0, 2.0 / 3.0), (math.sqrt(3.0), 1.0 / 6.0))
+
+
+@dataclass
+class NavEstimate:
+    """What guidance knows at tick k from ``/nav/odom`` (frames of DESIGN.md §4)."""
+
+    t_s: float
+    p_n: np.ndarray
+    v_n: np.ndarray
+    q_nb: np.ndarray
+    omega_b: np.ndarray
+    degraded: bool = False
+
+    def valid(self) -> bool:
+        return bool(
+            not self.degraded
+            and np.all(np.isfinite(self.p_n))
+            and np.all(np.isfinite(self.v_n))
+            and np.all(np.isfinite(self.q_nb))
+            and abs(float(np.linalg.norm(self.q_nb)) - 1.0) < 1e-3
+        )
+
+
+@dataclass
+class GuidanceOutput:
+    """One tick of guidance: the setpoint, the fire command and what led to them."""
+
+    t_s: float
+    phase: str
+    q_nd: np.ndarray
+    omega_d_b: np.ndarray
+    landing_ignition_s: float | None
+    fire: bool
+    fire_offset_s: float = 0.0
+    info: dict[str, float | str] = field(default_factory=dict)
+
+
+class ThrustEstimator:
+    """The landing motor's delivered thrust from the accelerometer (module docstring).
+
+    ``T_meas = m f_z - F_aero,z`` along the body axis (``f`` the specific force, the model's aero force removed);
+    the ignition instant is the first sample above ``onset_n`` minus the time the nominal curve takes to reach it,
+    and the scale is the ratio of the measured to the nominal impulse since then (once 2 N s have accrued).
+    """
+
+    def __init__(self, model: GuidanceModel, onset_n: float = 3.0):
+        self.model = model
+        self.onset_n = onset_n
+        tn = model.landing.time_s if model.landing is not None else np.array([0.0, 1.0])
+        fn = model.landing.thrust_n if model.landing is not None else np.zeros(2)
+        above = np.flatnonzero(np.asarray(fn) >= onset_n)
+        if len(above) == 0:
+            self.t_onset_nominal = 0.0
+        else:
+            i = int(above[0])
+            t0, t1, f0, f1 = tn[max(i - 1, 0)], tn[i], fn[max(i - 1, 0)], fn[i]
+            self.t_onset_nominal = float(t1 if f1 == f0 else t0 + (onset_n - f0) * (t1 - t0) / (f1 - f0))
+        self.t_fire: float | None = None
+        self.t_ignition: float | None = None
+        self.detected = False
+        self.scale = 1.0
+        self._i_meas = 0.0
+        self._i_nom = 0.0
+        self._t_last: float | None = None
+
+    def fired(self, t_fire_s: float) -> None:
+        self.t_fire = t_fire_s
+        self.t_ignition = t_fire_s + self.model.ignition_delay_s
+
+    def update(self, samples: list[tuple[float, np.ndarray]], v_n: np.ndarray, axis_n: np.ndarray, z_m: float) -> None:
+        """Feed the tick's accelerometer samples ``(t_s, f_b)``."""
+        if self.t_fire is None:
+            return
+        m_ = self.model
+        for t, f in samples:
+            if t < self.t_fire:
+                continue
+            tau = t - (self.t_ignition or t)
+            m, cg = m_.mass_cg(float(m_.landing_impulse(max(tau, 0.0))))
+            fa = m_.aero_force_n(v_n, axis_n, z_m, cg)
+            t_meas = m * float(f[2]) - float(np.dot(fa, axis_n))
+            if not self.detected:
+                if t_meas > self.onset_n:
+                    self.detected = True
+                    self.t_ignition = t - self.t_onset_nominal
+                    self._t_last = t
+                continue
+            dt = t - self._t_last if self._t_last is not None else 0.0
+            self._t_last = t
+            tau = t - self.t_ignition
+            if tau > m_.landing_burn_s - 0.15:  # the tail-off: thrust small, the aero dominates the error
+                continue
+            self._i_meas += t_meas * dt
+            self._i_nom += float(m_.landing_thrust(tau)) * dt
+            if self._i_nom > 2.0:
+                self.scale = float(np.clip(self._i_meas / self._i_nom, 0.7, 1.3))
+
+
+class Guidance:
+    """The mission core (module docstring)."""
+
+    def __init__(self, model: GuidanceModel, cfg: GuidanceConfig | None = None):
+        self.model = model
+        self.cfg = cfg or GuidanceConfig()
+        self.phases = PhaseMachine(self.cfg.phases)
+        self.tick_s = model.tick_s
+        self.opt = LandingOptimizer(model, self.cfg.trajectory.to_trajectory_config())
+        self.realiser = ConingRealiser(self.cfg.trajectory.cone_rate_rad_s, lead_s=self.cfg.trajectory.lead_s)
+        self.thrust = ThrustEstimator(model)
+        self.fired = False
+        self.t_fire: float | None = None
+        self.plan: BurnPlan | None = None
+        self.failed_solves = 0
+        self._k = 0
+        self.plan_log: list[dict[str, float]] = []
+        self.fire_log: list[dict[str, float]] = []
+        self._ignition_table = None
+        if self.cfg.scheme == "ignition":
+            from .ignition import IgnitionTable
+
+            self._ignition_table = IgnitionTable.cached(model, self.cfg.ignition)
+
+    def warm_up(self) -> None:
+        """Run every kernel once (numba compiles on first call, the first conic solve sets up its workspace), so
+        the first ticks of a flight are not slow; leaves the mission state untouched."""
+        q = np.array([1.0, 0.0, 0.0, 0.0])
+        self._attitude_for(q, np.array([0.1, 0.0, 1.0]), np.array([0.0, 0.1, 0.0]))
+        t_ig = 1.0
+        self.opt.solve(t_ig, t_ig, np.array([0.0, 0.0, 30.0]), np.array([0.0, 0.0, -17.0]), _UP)
+        self.opt.solve_times_s.clear()
+        self.thrust.update([], np.zeros(3), _UP, 0.0)
+
+    # -- helpers -----------------------------------------------------------------------------------------
+    @staticmethod
+    def _attitude_for(q_nb: np.ndarray, u_n: np.ndarray, u_dot_n: np.ndarray | None = None):
+        """``(q_nd, omega_d_b)``: the attitude with body z along ``u_n`` nearest the current one, and the body
+        rate that turns the axis at ``u_dot_n``."""
+        axis = rotate(q_nb, _UP)
+        q_nd = mul(shortest_arc(axis, u_n / np.linalg.norm(u_n)), q_nb)
+        w_n = np.cross(u_n, u_dot_n) if u_dot_n is not None else np.zeros(3)
+        return q_nd, rotate_inv(q_nd, w_n)
+
+    def _ascent_direction(self, nav: NavEstimate) -> np.ndarray:
+        c = self.cfg.ascent
+        err = np.array([c.target_x_m, c.target_y_m]) - nav.p_n[:2]
+        a = c.position_gain_1_s2 * err - c.velocity_gain_1_s * nav.v_n[:2]
+        d = np.array([a[0], a[1], G])
+        d /= np.linalg.norm(d)
+        tilt = math.acos(float(np.clip(d[2], -1.0, 1.0)))
+        if tilt > c.max_tilt_rad:
+            h = math.hypot(d[0], d[1])
+            s = math.sin(c.max_tilt_rad)
+            d = np.array([s * d[0] / h, s * d[1] / h, math.cos(c.max_tilt_rad)])
+        return d
+
+    def _cost(self, t_now: float, t_fire: float, nav: NavEstimate, axis: np.ndarray, scale: float) -> float:
+        """Cost of a landing burn fired at ``t_fire`` with a motor of impulse ``scale`` (coast, then one solve)."""
+        t_ig = t_fire + self.model.ignition_delay_s
+        p, v = coast(self.model, nav.p_n, nav.v_n, axis, t_ig - t_now)
+        plan = self.opt.solve(t_ig, t_ig, p, v, axis, scale=scale, pad_xy=self._pad())
+        return plan.cost
+
+    def _expected_cost(self, t_now: float, t_fire: float, nav: NavEstimate, axis: np.ndarray) -> float:
+        sig = self.cfg.trajectory.motor_scatter_sigma
+        if sig <= 0.0:
+            return self._cost(t_now, t_fire, nav, axis, 1.0)
+        return sum(w * self._cost(t_now, t_fire, nav, axis, 1.0 + k * sig) for k, w in _GH)
+
+    def _pad(self) -> tuple[float, float]:
+        return (self.cfg.ascent.target_x_m, self.cfg.ascent.target_y_m)
+
+    def _decide_fire(self, nav: NavEstimate, axis: np.ndarray) -> tuple[bool, float, dict]:
+        """``(fire, offset_s, info)`` for the coming tick (module docstring; :mod:`.trajectory`)."""
+        t = nav.t_s
+        tick = self.tick_s
+        c = self.cfg.trajectory
+        if self._ignition_table is not None:
+            gamma = self._ignition_table.gamma(float(nav.p_n[2]), float(-nav.v_n[2]))
+            info = {"gamma_s": gamma}
+            wait = gamma - self.model.ignition_delay_s
+            if wait < tick:
+                return True, max(0.0, wait), info
+            return False, 0.0, info
+        j_now = self._cost(t, t, nav, axis, 1.0)
+        j_next = self._cost(t, t + tick, nav, axis, 1.0)
+        info = {"cost_now": j_now, "cost_next": j_next}
+        if j_next < j_now and math.isfinite(j_next):
+            return False, 0.0, info
+        offsets = [tick * j / c.fire_candidates for j in range(c.fire_candidates)]
+        now = [self._expected_cost(t, t + o, nav, axis) for o in offsets]
+        later = [self._expected_cost(t, t + k * tick, nav, axis) for k in range(1, c.lookahead_ticks + 1)]
+        j_best = int(np.argmin(now))
+        info.update({"expected_now": now[j_best], "expected_later": min(later)})
+        if now[j_best] <= min(later):
+            return True, offsets[j_best], info
+        return False, 0.0, info
+
+    # -- one tick ----------------------------------------------------------------------------------------
+    def step(self, nav: NavEstimate, imu: list[tuple[float, np.ndarray]]) -> GuidanceOutput:
+        """Tick ``nav.t_s``: ``imu`` holds the tick's ``(t_s, specific force f_b m/s²)`` samples."""
+        self._k += 1
+        t = nav.t_s
+        valid = nav.valid()
+        q = np.asarray(nav.q_nb, dtype=float) if valid else np.array([1.0, 0.0, 0.0, 0.0])
+        axis = rotate(q, _UP)
+        _m, cg = self.model.mass_cg(0.0)
+        tilt = math.acos(float(np.clip(axis[2], -1.0, 1.0)))
+        feet = self.model.feet_height(float(nav.p_n[2]), tilt, cg) if valid else math.inf
+        if self.fired:
+            self.thrust.update(imu, nav.v_n, axis, float(nav.p_n[2]))
+            t_ig = self.thrust.t_ignition
+            self.phases.t_burnout_s = (t_ig if t_ig is not None else math.inf) + self.model.landing_burn_s
+        phase = self.phases.step(t, [f for _t, f in imu], np.asarray(nav.v_n, float), valid, feet)
+        info: dict[str, float | str] = {"feet_height_m": feet}
+        fire, offset = False, 0.0
+        u, u_dot = _UP.copy(), None
+        if phase == "ASCENT" and valid:
+            u = self._ascent_direction(nav)
+        elif phase == "DESCENT" and valid and not self.fired:
+            fire, offset, finfo = self._decide_fire(nav, axis)
+            info.update(finfo)
+        elif phase == "ABORT" and not self.fired and self._ignition_table is not None and valid:
+            fire, offset, finfo = self._decide_fire(nav, axis)
+        if fire:
+            self.fired = True
+            self.t_fire = t + offset
+            self.thrust.fired(self.t_fire)
+            self.phases.fired = True
+            self.fire_log.append({"t_fire_s": self.t_fire, "z_m": float(nav.p_n[2]), "vz_m_s": float(nav.v_n[2])})
+        t_ig = self.thrust.t_ignition
+        burning = self.fired and t_ig is not None and t < t_ig + self.model.landing_burn_s
+        if burning and valid and self.cfg.scheme == "trajectory":
+            if self.plan is None or self._k % self.cfg.trajectory.replan_ticks == 0:
+                new = self.opt.solve(
+                    t, t_ig, nav.p_n, nav.v_n, axis, scale=self.thrust.scale, pad_xy=self._pad(), warm=self.plan
+                )
+                self.plan_log.append(
+                    {
+                        "t_s": t,
+                        "solve_s": new.solve_s,
+                        "cost": new.cost,
+                        "touchdown_speed_m_s": new.touchdown_speed_m_s,
+                        "scale": self.thrust.scale,
+                        "ok": 1.0 if new.ok else 0.0,
+                        "status": new.status,
+                    }
+                )
+                if new.ok or self.plan is None:
+                    self.plan = new  # a failed solve keeps flying the last good plan
+                else:
+                    self.failed_solves += 1
+            if self.plan.ok:
+                a, a_max = self.plan.accel_at(t + 0.5 * self.tick_s)
+                u, u_dot, tilt_cmd, rho = self.realiser.direction(a, a_max, self.tick_s, axis)
+                info.update({"tilt_cmd_rad": tilt_cmd, "cone_rho": rho, "plan_td_m_s": self.plan.touchdown_speed_m_s})
+        q_nd, w_d = self._attitude_for(q, u, u_dot)
+        info["thrust_scale"] = self.thrust.scale
+        return GuidanceOutput(t, phase, q_nd, w_d, t_ig if self.fired else None, fire, offset, info)

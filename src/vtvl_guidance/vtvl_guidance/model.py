@@ -1,0 +1,156 @@
+"""The vehicle as guidance sees it: a point mass with the real thrust curve, mass flow and aerodynamics.
+
+Built from the vehicle configuration and its motors with the shared vehicle model (:mod:`vtvl_common.vehicle`:
+``.eng`` curves, mass properties, the plant's own aerodynamics), never from the paper's constants. Guidance works
+on the centre of mass in the n frame (ENU at the pad, DESIGN.md §4); the ground contact is the feet
+(``legs.*``): standing upright, the CG is ``cg_from_tail + legs.tip_below_tail_m`` above the ground.
+
+The landing motor may deliver more or less than its curve (motors differ by several %); every thrust figure
+here takes a ``scale`` (the delivered impulse over the nominal one) that the thrust estimator provides once the
+motor burns.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from vtvl_common.atmosphere import isa
+from vtvl_common.earth import G0_M_S2
+from vtvl_common.vehicle.aero import aero_forces_moments, aero_params
+from vtvl_common.vehicle.config import VehicleConfig
+from vtvl_common.vehicle.massprops import mass_properties, massprops_params
+from vtvl_common.vehicle.motor import EngMotor, load_motors
+
+__all__ = ["GuidanceModel", "G"]
+
+G = G0_M_S2
+_UP = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass
+class GuidanceModel:
+    """Point-mass model of the vehicle for guidance (see the module docstring)."""
+
+    vehicle: VehicleConfig
+    ascent: EngMotor
+    landing: EngMotor | None
+
+    def __post_init__(self) -> None:
+        v = self.vehicle
+        self._mp = massprops_params(
+            v.airframe,
+            self.ascent,
+            v.ascent_motor.aft_end_from_tail_m,
+            self.landing,
+            v.landing_motor.aft_end_from_tail_m,
+        )
+        self._aero = np.ascontiguousarray(aero_params(v.airframe), dtype=np.float64)
+        self.t_ascent_ignition_s = float(v.integration.pad_hold_s)
+        self.ignition_delay_s = float(v.landing_motor.ignition_delay_s)
+        self.tick_s = float(v.integration.tick_s)
+        self.aero_on = bool(v.aero_enabled)
+        self.feet_below_tail_m = float(v.legs.tip_below_tail_m) if v.legs.count > 0 else 0.0
+        self.feet_radius_m = float(v.legs.tip_radius_m) if v.legs.count > 0 else 0.5 * v.airframe.body_diameter_m
+        self.ascent_impulse_ns = float(self.ascent.total_impulse_ns)
+        self.landing_burn_s = float(self.landing.burn_time_s) if self.landing is not None else 0.0
+
+    @classmethod
+    def from_config(cls, vehicle: VehicleConfig, config_dir: str | Path) -> GuidanceModel:
+        """Load the motors (paths relative to ``config_dir``)."""
+        ascent, landing = load_motors(vehicle, config_dir)
+        return cls(vehicle, ascent, landing)
+
+    # -- mass and thrust ---------------------------------------------------------------------------------
+    def mass_cg(self, landing_impulse_ns: float = 0.0, ascent_burnt: bool = True) -> tuple[float, float]:
+        """``(mass kg, CG m from the tail)`` with the ascent motor spent (or full) and ``landing_impulse_ns``
+        of the landing motor delivered."""
+        imp_a = self.ascent_impulse_ns if ascent_burnt else 0.0
+        m, cg, _it, _ia = mass_properties(imp_a, float(landing_impulse_ns), self._mp)
+        return float(m), float(cg)
+
+    def landing_thrust(self, tau_s: float | np.ndarray, scale: float = 1.0) -> np.ndarray:
+        """Landing-motor thrust ``tau_s`` after its ignition, N (0 before ignition and after burnout)."""
+        tau = np.asarray(tau_s, dtype=float)
+        if self.landing is None:
+            return np.zeros_like(tau)
+        return scale * np.interp(tau, self.landing.time_s, self.landing.thrust_n, left=0.0, right=0.0)
+
+    def landing_impulse(self, tau_s: float | np.ndarray, scale: float = 1.0) -> np.ndarray:
+        """Landing-motor impulse delivered ``tau_s`` after ignition, N s."""
+        tau = np.asarray(tau_s, dtype=float)
+        if self.landing is None:
+            return np.zeros_like(tau)
+        return scale * np.interp(
+            tau, self.landing.time_s, self.landing.cum_impulse_ns, left=0.0, right=self.landing.total_impulse_ns
+        )
+
+    def landing_mass(self, tau_s: float | np.ndarray, scale: float = 1.0) -> np.ndarray:
+        """Vehicle mass ``tau_s`` after landing ignition (ascent spent), kg: the propellant burns in proportion to
+        the delivered impulse (a strong motor does not carry more propellant: ``scale`` raises the exhaust
+        velocity, as :meth:`vtvl_common.vehicle.motor.EngMotor.scaled`)."""
+        tau = np.atleast_1d(np.asarray(tau_s, dtype=float))
+        imp = self.landing_impulse(tau, 1.0)
+        out = np.array([self.mass_cg(float(i))[0] for i in imp])
+        return out if np.ndim(tau_s) else out[0]
+
+    # -- geometry ----------------------------------------------------------------------------------------
+    def standing_cg_height(self, cg_from_tail_m: float) -> float:
+        """Height of the CG above the ground when standing upright on unloaded feet, m."""
+        return cg_from_tail_m + self.feet_below_tail_m
+
+    def feet_height(self, z_cg_m: float, tilt_rad: float, cg_from_tail_m: float) -> float:
+        """Height of the feet's centre above the ground (the foot circle's centre; ignores its radius), m."""
+        return z_cg_m - self.standing_cg_height(cg_from_tail_m) * math.cos(tilt_rad)
+
+    # -- aerodynamics ------------------------------------------------------------------------------------
+    def aero_force_n(self, v_n: np.ndarray, axis_n: np.ndarray, altitude_m: float, cg_from_tail_m: float) -> np.ndarray:
+        """Aerodynamic force (N, n frame) on a vehicle whose body z axis points along ``axis_n`` moving at ``v_n``
+        in still air (no rotation). The airframe is axisymmetric, so the roll about the axis does not matter: the
+        body frame is built with x in the plane of the axis and the airflow."""
+        if not self.aero_on:
+            return np.zeros(3)
+        v = np.asarray(v_n, dtype=float)
+        speed = float(np.linalg.norm(v))
+        if speed < 1e-6:
+            return np.zeros(3)
+        z = np.asarray(axis_n, dtype=float)
+        z = z / np.linalg.norm(z)
+        # body x: the component of the velocity across the axis (any perpendicular when aligned)
+        vx = v - np.dot(v, z) * z
+        n = float(np.linalg.norm(vx))
+        if n < 1e-9:
+            x = np.cross(z, [1.0, 0.0, 0.0])
+            if np.linalg.norm(x) < 1e-6:
+                x = np.cross(z, [0.0, 1.0, 0.0])
+            x /= np.linalg.norm(x)
+        else:
+            x = vx / n
+        y = np.cross(z, x)
+        r = np.column_stack([x, y, z])  # body -> n
+        # the vehicle's velocity relative to the (still) air in body axes, as the plant passes it
+        v_air_b = np.ascontiguousarray(r.T @ v)
+        at = self.vehicle.atmosphere
+        _t, _p, rho, a_snd, mu = isa(
+            at.pad_altitude_m + altitude_m, at.sea_level_pressure_pa, at.sea_level_temperature_k
+        )
+        f_b, _m = aero_forces_moments(v_air_b, np.zeros(3), rho, a_snd, mu, cg_from_tail_m, self._aero)
+        return r @ np.asarray(f_b, dtype=float)
+
+    def aero_tilt_model(self, v_n: np.ndarray, altitude_m: float, cg_from_tail_m: float, tilt_rad: float = 0.25):
+        """``(f0 (3,), kappa N, lam N)``: the aerodynamic force of a vehicle descending at ``v_n`` with its thrust
+        axis tilted by θ from vertical, ``f0 + kappa (1 - cos θ) e_z - lam sin θ e_tilt`` (secant fit at
+        ``tilt_rad`` of the plant's aerodynamics, for the vertical component of the velocity; the small horizontal
+        airspeed only shifts ``f0``)."""
+        v = np.asarray(v_n, dtype=float)
+        f0 = self.aero_force_n(v, _UP, altitude_m, cg_from_tail_m)
+        vz = np.array([0.0, 0.0, float(v[2])])
+        fz0 = self.aero_force_n(vz, _UP, altitude_m, cg_from_tail_m)
+        axis = np.array([math.sin(tilt_rad), 0.0, math.cos(tilt_rad)])
+        ft = self.aero_force_n(vz, axis, altitude_m, cg_from_tail_m)
+        kappa = float(ft[2] - fz0[2]) / (1.0 - math.cos(tilt_rad))
+        lam = -float(ft[0]) / math.sin(tilt_rad)
+        return f0, kappa, lam

@@ -1,0 +1,96 @@
+"""``vtvl_guidance`` node: the mission core (:class:`vtvl_guidance.mission.Guidance`) in the lockstep graph.
+
+Message-driven: a tick ``t_k`` runs once ``/nav/odom`` stamped ``t_k`` and every ``/imu`` sample of ``(t_{k-1}, t_k]``
+(the grid the plant samples on, :func:`vtvl_common.timing.sample_times`) have arrived, so what guidance sees does not
+depend on delivery order or speed. It runs one guidance step on the estimate and the tick's accelerometer samples,
+and publishes ``/guidance/setpoint`` (the attitude to
+fly and the landing ignition time), ``/guidance/motor`` (fire, with the instant inside the coming tick) and
+``/guidance/status`` (the phase and what guidance computed), all stamped on the tick. It alone fires the landing
+motor.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from sensor_msgs.msg import Imu, JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from vtvl_common.ros import conversions as cv
+from vtvl_common.ros.params import declare_schema, read_schema
+from vtvl_common.ros.qos import LOCKSTEP_QOS
+from vtvl_common.ros.spin import spin_node
+from vtvl_common.timing import sample_times
+from vtvl_common.vehicle.config import VehicleConfig
+
+from .config import GuidanceConfig
+from .mission import Guidance, NavEstimate
+from .model import GuidanceModel
+
+NAME = "vtvl_guidance"
+
+
+class GuidanceNode(Node):
+    def __init__(self) -> None:
+        super().__init__(NAME)
+        declare_schema(self, GuidanceConfig)
+        declare_schema(self, VehicleConfig, prefix="vehicle.")
+        self.cfg: GuidanceConfig = read_schema(self, GuidanceConfig)
+        vehicle: VehicleConfig = read_schema(self, VehicleConfig, prefix="vehicle.")
+        model = GuidanceModel.from_config(vehicle, Path(self.cfg.config_dir or "."))
+        self.core = Guidance(model, self.cfg)
+        self.core.warm_up()  # before the publishers exist: the sim's start waits for them, not the first tick
+        q = LOCKSTEP_QOS
+        self.sp_pub = self.create_publisher(MultiDOFJointTrajectory, "/guidance/setpoint", q)
+        self.motor_pub = self.create_publisher(JointState, "/guidance/motor", q)
+        self.status_pub = self.create_publisher(DiagnosticArray, "/guidance/status", q)
+        self.imu_rate_hz = float(vehicle.imu.rate_hz)
+        self.tick_ns = round(vehicle.integration.tick_s * 1e9)
+        self.imu: dict[int, np.ndarray] = {}
+        self.nav: dict[int, object] = {}
+        self.next_ns = 0  # the tick to run next
+        self.create_subscription(cv.Odometry, "/nav/odom", self.on_nav, q)
+        self.create_subscription(Imu, "/imu", self.on_imu, q)
+
+    def on_nav(self, msg) -> None:
+        t_ns = cv.stamp_ns(msg.header.stamp)
+        if t_ns >= self.next_ns:
+            self.nav[t_ns] = msg
+        self._run()
+
+    def on_imu(self, msg: Imu) -> None:
+        t_ns, _gyro, accel = cv.imu_arrays(msg)
+        if t_ns > self.next_ns - self.tick_ns:
+            self.imu[t_ns] = accel
+        self._run()
+
+    def _expected(self, t_ns: int) -> list[int]:
+        t0 = (t_ns - self.tick_ns) * 1e-9
+        return [cv.ns_from_s(t) for t in sample_times(t0, t_ns * 1e-9, self.imu_rate_hz)] if t_ns > 0 else []
+
+    def _run(self) -> None:
+        while self.next_ns in self.nav:
+            t_ns = self.next_ns
+            want = self._expected(t_ns)
+            if any(t not in self.imu for t in want):
+                return
+            self.on_tick(t_ns, self.nav.pop(t_ns), [(t * 1e-9, self.imu.pop(t)) for t in want])
+            for t in [t for t in self.imu if t <= t_ns]:
+                del self.imu[t]
+            self.next_ns = t_ns + self.tick_ns
+
+    def on_tick(self, t_ns: int, nav_msg, samples: list) -> None:
+        _, p, v, q, w = cv.odom_arrays(nav_msg)
+        out = self.core.step(NavEstimate(t_ns * 1e-9, p, v, q, w), samples)
+        self.sp_pub.publish(
+            cv.setpoint_msg(t_ns, "attitude", out.q_nd, out.omega_d_b, np.zeros(3), np.zeros(3), out.landing_ignition_s)
+        )
+        self.motor_pub.publish(cv.motor_msg(t_ns, self.core.fired, out.fire_offset_s))
+        self.status_pub.publish(cv.guidance_status_msg(t_ns, self.cfg.scheme, out.phase, out.info))
+
+
+def main(args=None) -> None:
+    spin_node(GuidanceNode, NAME, args)

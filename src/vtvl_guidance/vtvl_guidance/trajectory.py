@@ -1,0 +1,399 @@
+"""Landing trajectory optimisation (paper §5.2), convexified, and the fire instant it chooses.
+
+The paper's problem (eqs. 51-58): the thrust direction ``u(t)`` (tilt θ, azimuth φ) over the landing burn, with a
+rate limit (eq. 56), the point-mass dynamics ``x'' = u T(t)/m(t) + g`` (eq. 57), upright at the end (eq. 55) and
+the smallest touchdown speed (eq. 58). A solid motor's thrust magnitude ``T(t)`` is fixed; only its direction is
+free. Solved as written it is non-convex (the paper: "too slow for real time; through convexification ... real
+time use could be possible").
+
+**Convexification.** Let ``a_k`` be the *mean* thrust acceleration over node interval ``k`` (ZOH). The relaxed set
+``|a_k| <= A_k = T_k/m_k``, ``a_k,z >= A_k cos θ_max`` is convex, and it is exactly the set of means a solid
+motor can fly: a thrust of fixed magnitude at the constant tilt ``θ = acos(a_z/A)`` whose azimuth sweeps a
+distribution of mean resultant length ``ρ = |a_xy| / (A sin θ)`` (``ρ = 1``: a plain tilt, ``ρ = 0``: coning, the
+azimuth turning uniformly) has mean ``a``. So a solution with ``|a_k| < A_k`` is not a throttle the motor lacks:
+it is realised by coning (:class:`ConingRealiser`), and each solve reports how far from tight it is. Coning sheds
+vertical Δv (``A (1 - cos θ)``) without building horizontal speed, which is how a vehicle with a Δv surplus
+lands at burnout.
+
+The problem per replan (cvxpy, parameters only change between solves, so it is compiled once (DPP) and solved
+by Clarabel):
+
+* nodes ``t_0 = max(now, ignition) ... t_N = burnout``, ``N`` equal intervals; states ``p_k, v_k`` (CG, n frame);
+* ``v_{k+1} = v_k + dt (a_k + w_k)``, ``p_{k+1} = p_k + dt v_k + dt²/2 (a_k + w_k)``, ``w_k = g + f_aero,k/m_k``
+  with the **tilt-dependent aerodynamic force affine in the thrust direction**: for a tail-first descent at
+  speed ``V`` the plant's aerodynamics give ``f_aero = f_0 + κ (1 - cos θ) e_z - λ sin θ e_tilt`` to good accuracy
+  over 0-30° (``κ``, ``λ`` ∝ V², finite differences of :func:`vtvl_common.vehicle.aero.aero_forces_moments`), and
+  ``1 - cos θ = 1 - a_z/A``, ``sin θ e_tilt = a_xy/A`` for the realised mean: so the aero term is affine in
+  ``a_k`` and the problem stays convex. At 25 m/s ``κ ≈ 30 N`` exceeds the thrust (~15 N): tilting *brakes* more
+  than it sheds, and the optimiser knows to shed only once the vehicle is slow (the issue's measured fact). The
+  speeds come from the previous plan (one pass of successive convexification per replan);
+* ``|a_k| <= A_k`` (``A_k`` from the exact impulse of the interval times the estimated thrust scale, over the
+  mass), ``a_k,z >= A_k cos θ_max``; over the last ``upright_s`` of the burn ``a_k = A_k e_z`` (eq. 55);
+* the mean direction turns at most ``ω_max dt`` per interval (eq. 56) (the first interval starts wherever the
+  attitude loop has the vehicle: a hard bound from the current axis would make a tumbling start infeasible);
+* the CG stays above the feet-on-the-ground height (soft, heavy penalty: the vehicle must not land before burnout),
+  by ``R_feet sin θ_max`` more while the thrust may be tilted (a tilted vehicle meets the ground with one foot),
+  and ends ``h_aim`` above it at burnout;
+* minimise ``|v_N|² + 2 g (z_N - z_ground)`` (the squared touchdown speed of the fall after burnout, eq. 58)
+  ``+ w_pos |p_N,xy - pad|²`` (the pad as the target) ``+ w_smooth Σ |a_{k+1} - a_k|²``
+  ``+ w_shed Σ dt (A_k - a_k,z)²`` (the vertical thrust given up to tilt or coning, spread over the burn rather
+  than concentrated in a hard cone the attitude loop cannot follow).
+
+**Fire instant.** Before ignition the same problem is solved from the predicted ignition state for fire instants
+now and a few ticks ahead (the coast to ignition propagated with drag), for a weak, nominal and strong motor
+(the impulse is not known before it burns); the motor fires when "fire now" (refined to an instant inside the
+coming tick) is at least as good as every later candidate in the worst case over the three motors.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .model import G, GuidanceModel
+
+__all__ = ["TrajectoryConfig", "BurnPlan", "LandingOptimizer", "ConingRealiser", "coast"]
+
+_UP3 = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class TrajectoryConfig:
+    """Parameters of the landing trajectory optimisation (the guidance config's ``trajectory.*``)."""
+
+    nodes: int = 20
+    max_tilt_rad: float = math.radians(35.0)
+    max_turn_rate_rad_s: float = 2.0
+    upright_s: float = 0.6
+    aim_height_m: float = 0.05
+    pad_weight_1_s2: float = 0.02
+    smooth_weight_s2: float = 0.01
+    ground_penalty_m_s2: float = 2000.0
+    shed_weight_s3: float = 0.01
+    cone_rate_rad_s: float = 3.0
+    lead_s: float = 0.1
+
+
+@dataclass
+class BurnPlan:
+    """One solve: node times, states, mean thrust accelerations and their bounds, cost, how it went."""
+
+    t_s: np.ndarray  # (N+1,)
+    p_n: np.ndarray  # (N+1, 3)
+    v_n: np.ndarray  # (N+1, 3)
+    a_n: np.ndarray  # (N, 3) mean thrust acceleration per interval
+    a_max: np.ndarray  # (N,) its magnitude bound A_k
+    cost: float
+    touchdown_speed_m_s: float
+    status: str
+    solve_s: float
+    ground_violation_m: float = 0.0
+    tightness: np.ndarray = field(default_factory=lambda: np.zeros(0))  # |a_k| / A_k
+
+    @property
+    def ok(self) -> bool:
+        return self.status in ("optimal", "optimal_inaccurate")
+
+    def accel_at(self, t_s: float) -> tuple[np.ndarray, float]:
+        """The mean thrust acceleration and its bound over the interval containing ``t_s``."""
+        k = int(np.clip(np.searchsorted(self.t_s, t_s, side="right") - 1, 0, len(self.a_n) - 1))
+        return self.a_n[k], float(self.a_max[k])
+
+
+def coast(
+    model: GuidanceModel, p_n, v_n, axis_n, duration_s: float, landing_impulse_ns: float = 0.0, dt_s: float = 0.02
+):
+    """Propagate a point mass without thrust for ``duration_s`` (RK2, aerodynamics at a fixed body axis)."""
+    p = np.array(p_n, dtype=float)
+    v = np.array(v_n, dtype=float)
+    if duration_s <= 0.0:
+        return p, v
+    m, cg = model.mass_cg(landing_impulse_ns)
+    n = max(1, math.ceil(duration_s / dt_s))
+    h = duration_s / n
+    g = np.array([0.0, 0.0, -G])
+    for _ in range(n):
+        a1 = g + model.aero_force_n(v, axis_n, p[2], cg) / m
+        vm = v + 0.5 * h * a1
+        pm = p + 0.5 * h * v
+        a2 = g + model.aero_force_n(vm, axis_n, pm[2], cg) / m
+        p = p + h * vm
+        v = v + h * a2
+    return p, v
+
+
+class LandingOptimizer:
+    """The convexified §5.2 problem, built once (cvxpy, DPP), solved by Clarabel on every replan."""
+
+    def __init__(self, model: GuidanceModel, cfg: TrajectoryConfig | None = None):
+        import cvxpy as cp
+
+        self.model = model
+        self.cfg = cfg or TrajectoryConfig()
+        n = self.cfg.nodes
+        self.n = n
+        P = {
+            "x0": cp.Parameter(6),
+            "A": cp.Parameter(n, nonneg=True),
+            "invA": cp.Parameter(n, nonneg=True),
+            "zmin": cp.Parameter(n),
+            "dt": cp.Parameter(nonneg=True),
+            "hdt2": cp.Parameter(nonneg=True),
+            "dw": cp.Parameter((n, 3)),  # dt * w0_k (gravity + aero upright)
+            "dp": cp.Parameter((n, 3)),  # dt^2/2 * w0_k
+            "Cv": cp.Parameter((n, 3)),  # dt * (1 + c_k): thrust plus its aero coupling, per axis
+            "Cp": cp.Parameter((n, 3)),  # dt^2/2 * (1 + c_k)
+            "rate": cp.Parameter(nonneg=True),
+            "floor": cp.Parameter(n + 1),  # per node: feet on the ground, plus the tilt margin while tilted
+            "end_floor": cp.Parameter(),
+            "pad": cp.Parameter(2),
+            "sqdt": cp.Parameter(nonneg=True),
+            "Asq": cp.Parameter(n),  # A_k sqrt(dt)
+        }
+        self.P = P
+        p = cp.Variable((n + 1, 3))
+        v = cp.Variable((n + 1, 3))
+        a = cp.Variable((n, 3))
+        s = cp.Variable(n + 1, nonneg=True)
+        self._vars = (p, v, a, s)
+        cons = [p[0] == P["x0"][:3], v[0] == P["x0"][3:]]
+        cons += [v[1:] == v[:-1] + cp.multiply(P["Cv"], a) + P["dw"]]
+        cons += [p[1:] == p[:-1] + P["dt"] * v[:-1] + cp.multiply(P["Cp"], a) + P["dp"]]
+        cons += [cp.norm(a, 2, axis=1) <= P["A"], a[:, 2] >= P["zmin"]]
+        dirs = cp.multiply(P["invA"][:, None], a)  # mean direction (scaled by tightness)
+        if n > 1:
+            cons += [cp.norm(dirs[1:] - dirs[:-1], 2, axis=1) <= P["rate"]]
+        cons += [p[1:n, 2] + s[1:n] >= P["floor"][1:n], p[n, 2] + s[n] >= P["end_floor"]]
+        c = self.cfg
+        obj = (
+            cp.sum_squares(v[n])
+            + 2.0 * G * (p[n, 2] - P["end_floor"])
+            + c.pad_weight_1_s2 * cp.sum_squares(p[n, :2] - P["pad"])
+            + c.ground_penalty_m_s2 * cp.sum(s)
+        )
+        if n > 1:
+            obj = obj + c.smooth_weight_s2 * cp.sum_squares(a[1:] - a[:-1])
+        # the vertical thrust given up to tilt or coning, squared and spread over the burn: shed what must be shed,
+        # evenly (coning at a small tilt is what the attitude loop can follow)
+        obj = obj + c.shed_weight_s3 * cp.sum_squares(P["Asq"] - P["sqdt"] * a[:, 2])
+        self.problem = cp.Problem(cp.Minimize(obj), cons)
+        assert self.problem.is_dcp(dpp=True)
+        self._prev: BurnPlan | None = None
+        self.solve_times_s: list[float] = []
+
+    def _vertical_profile(self, tn, imp, A, p0_n, v0_n):
+        """Velocities (N+1, 3) and heights (N+1,) of an upright full-thrust burn over the nodes (explicit midpoint
+        per interval, upright aerodynamics): the reference the first solve linearises the aerodynamics on."""
+        m_ = self.model
+        v = np.array(v0_n, dtype=float)
+        z = float(np.asarray(p0_n, dtype=float)[2])
+        vs, zs = [v.copy()], [z]
+        for k in range(len(A)):
+            dt = tn[k + 1] - tn[k]
+            mk, cgk = m_.mass_cg(float(0.5 * (imp[k] + imp[k + 1])))
+            acc = np.array([0.0, 0.0, A[k] - G]) + m_.aero_force_n(v, _UP3, z, cgk) / mk
+            vm = v + 0.5 * dt * acc
+            acc = np.array([0.0, 0.0, A[k] - G]) + m_.aero_force_n(vm, _UP3, z + 0.5 * dt * v[2], cgk) / mk
+            z += dt * vm[2]
+            v = v + dt * acc
+            vs.append(v.copy())
+            zs.append(z)
+        return np.array(vs), np.array(zs)
+
+    # -- one solve ---------------------------------------------------------------------------------------
+    def solve(
+        self,
+        t_now_s: float,
+        t_ignition_s: float,
+        p0_n,
+        v0_n,
+        axis_n,
+        scale: float = 1.0,
+        pad_xy=(0.0, 0.0),
+        warm: BurnPlan | None = None,
+    ) -> BurnPlan:
+        """Plan the rest of the burn from the state ``(p0, v0)`` at ``t_now_s`` (``t_now_s >= t_ignition_s``; for a
+        start before ignition, coast to it first with :func:`coast`).
+
+        ``axis_n`` is the current thrust direction (body z); ``warm`` the previous plan (its velocities and tilts
+        give the aerodynamic force of this pass)."""
+        import cvxpy as cp
+
+        m_ = self.model
+        c = self.cfg
+        n = self.n
+        t_bo = t_ignition_s + m_.landing_burn_s
+        t0 = max(t_now_s, t_ignition_s)
+        span = max(t_bo - t0, 1e-3)
+        dt = span / n
+        tn = t0 + dt * np.arange(n + 1)
+        tau = tn - t_ignition_s
+        imp = m_.landing_impulse(tau, 1.0)
+        mass = np.array([m_.mass_cg(float(0.5 * (imp[k] + imp[k + 1])))[0] for k in range(n)])
+        _m_end, cg_end = m_.mass_cg(float(imp[-1]))
+        A = scale * np.diff(imp) / dt / mass
+        A = np.maximum(A, 1e-6)
+        upright = tn[1:] > t_bo - c.upright_s - 1e-9
+        # upright: within 0.5 deg of vertical (an exact a = A e_z would leave the cone without interior)
+        zmin = np.where(upright, A * math.cos(math.radians(0.5)), A * math.cos(c.max_tilt_rad))
+        # aerodynamics, affine in the thrust direction, along the previous plan's velocities (or the current one)
+        w0 = np.tile([0.0, 0.0, -G], (n, 1))
+        coef = np.zeros((n, 3))
+        if warm is not None and warm.ok:
+            ref_t, ref_v, ref_z = warm.t_s, warm.v_n, warm.p_n[:, 2]
+        else:  # no plan yet: the vertical burn's own profile (upright, full thrust, the upright aero)
+            ref_t, ref_v, ref_z = tn, *self._vertical_profile(tn, imp, A, p0_n, v0_n)
+        for k in range(n):
+            tm = 0.5 * (tn[k] + tn[k + 1])
+            vk = _interp_rows(ref_t, ref_v, tm)
+            zk = float(np.interp(tm, ref_t, ref_z))
+            mk, cgk = m_.mass_cg(float(0.5 * (imp[k] + imp[k + 1])))
+            f0, kappa, lam = m_.aero_tilt_model(vk, zk, cgk)
+            w0[k] += (f0 + np.array([0.0, 0.0, kappa])) / mk
+            # f_aero = f0 + kappa (1 - a_z / A) e_z - lam a_xy / A
+            coef[k] = [-lam / (mk * A[k]), -lam / (mk * A[k]), -kappa / (mk * A[k])]
+        P = self.P
+        P["x0"].value = np.r_[np.asarray(p0_n, float), np.asarray(v0_n, float)]
+        P["A"].value = A
+        P["invA"].value = 1.0 / A
+        P["zmin"].value = zmin
+        P["dt"].value = dt
+        P["hdt2"].value = 0.5 * dt * dt
+        P["dw"].value = dt * w0
+        P["dp"].value = 0.5 * dt * dt * w0
+        P["Cv"].value = dt * (1.0 + coef)
+        P["Cp"].value = 0.5 * dt * dt * (1.0 + coef)
+        P["rate"].value = c.max_turn_rate_rad_s * dt
+        floor = m_.standing_cg_height(cg_end)
+        # a tilted vehicle reaches the ground first with a foot R sin(tilt) lower: keep that clear while the plan
+        # may tilt (the last nodes are upright)
+        tilt_margin = m_.feet_radius_m * math.sin(c.max_tilt_rad)
+        up_node = np.r_[False, upright]
+        P["floor"].value = floor + np.where(up_node, 0.0, tilt_margin)
+        P["end_floor"].value = floor + c.aim_height_m
+        P["pad"].value = np.asarray(pad_xy, dtype=float)
+        P["sqdt"].value = math.sqrt(dt)
+        P["Asq"].value = A * math.sqrt(dt)
+        t_start = time.perf_counter()
+        try:
+            self.problem.solve(solver=cp.CLARABEL, warm_start=False)
+            status = self.problem.status
+        except cp.error.SolverError:
+            status = "solver_error"
+        dt_solve = time.perf_counter() - t_start
+        self.solve_times_s.append(dt_solve)
+        p, v, a, s = self._vars
+        if status not in ("optimal", "optimal_inaccurate") or a.value is None:
+            nan = np.full((n + 1, 3), np.nan)
+            return BurnPlan(tn, nan, nan, np.full((n, 3), np.nan), A, math.inf, math.inf, status, dt_solve)
+        vN = v.value[n]
+        zN = float(p.value[n, 2])
+        td2 = float(vN @ vN) + 2.0 * G * max(zN - floor, 0.0)  # the fall after burnout onto the feet
+        tight = np.linalg.norm(a.value, axis=1) / A
+        return BurnPlan(
+            tn,
+            p.value.copy(),
+            v.value.copy(),
+            a.value.copy(),
+            A,
+            float(self.problem.value),
+            math.sqrt(max(td2, 0.0)),
+            status,
+            dt_solve,
+            float(np.max(s.value)),
+            tight,
+        )
+
+
+def _interp_rows(t: np.ndarray, y: np.ndarray, ti: float) -> np.ndarray:
+    """Row-wise linear interpolation of ``y`` (K, d) at ``ti``."""
+    return np.array([np.interp(ti, t, y[:, j]) for j in range(y.shape[1])])
+
+
+def _axis_from(a: np.ndarray, tilt_cos: float) -> np.ndarray:
+    """The instantaneous thrust axis of a realised mean ``a``: tilt ``acos(tilt_cos)`` toward ``a_xy``."""
+    s = math.sqrt(max(0.0, 1.0 - tilt_cos * tilt_cos))
+    h = float(np.hypot(a[0], a[1]))
+    if h < 1e-9:
+        return np.array([s, 0.0, tilt_cos])
+    return np.array([s * a[0] / h, s * a[1] / h, tilt_cos])
+
+
+class ConingRealiser:
+    """Turns a mean thrust acceleration into the instantaneous thrust direction to fly (see the module docstring).
+
+    For the mean ``a`` with bound ``A``: the tilt is ``θ = acos(a_z / A)``, and the azimuth obeys
+    ``φ' = Ω (1 - κ cos(φ - φ_0))`` with ``φ_0`` the azimuth of ``a_xy``: its stationary distribution has mean
+    resultant length ``ρ = (1 - sqrt(1 - κ²)) / κ`` toward ``φ_0``, so ``κ = 2ρ / (1 + ρ²)`` gives the mean
+    ``A sin θ ρ`` horizontally (``ρ = |a_xy| / (A sin θ)``; ``ρ -> 1`` dwells at ``φ_0``: a plain tilt).
+
+    The attitude loop follows with a lag: the commanded tilt moves toward its target at ``tilt_rate_rad_s`` at most
+    (a step would saturate the gimbal and overshoot), and the azimuth is commanded ahead of the plan by the lag the
+    loop shows (the measured azimuth of the thrust axis behind the commanded one, low-passed, plus ``lead_s``).
+    """
+
+    def __init__(
+        self, cone_rate_rad_s: float, tight_tol: float = 0.995, lead_s: float = 0.0, tilt_rate_rad_s: float = 1.0
+    ):
+        self.rate = cone_rate_rad_s
+        self.tight_tol = tight_tol
+        self.lead_s = lead_s
+        self.tilt_rate = tilt_rate_rad_s
+        self.phi = 0.0
+        self.tilt = 0.0
+        self.lag = 0.0
+        self.active = False
+        self._last_cmd_phi: float | None = None
+
+    def reset(self) -> None:
+        self.active = False
+        self._last_cmd_phi = None
+
+    def direction(
+        self, a: np.ndarray, a_max: float, dt_s: float, current_axis: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """``(u, u_dot, tilt, rho)``: the thrust direction (n) for the coming tick, its rate, tilt and ρ."""
+        a = np.asarray(a, dtype=float)
+        ca = np.asarray(current_axis, dtype=float)
+        cur_tilt = math.acos(float(np.clip(ca[2], -1.0, 1.0)))
+        amag = float(np.linalg.norm(a))
+        if a_max <= 1e-9 or amag <= 1e-12:
+            self.active = False
+            self.tilt = cur_tilt
+            return np.array([0.0, 0.0, 1.0]), np.zeros(3), 0.0, 1.0
+        cos_t = float(np.clip(a[2] / a_max, -1.0, 1.0))
+        target_tilt = math.acos(cos_t)
+        h = float(np.hypot(a[0], a[1]))
+        if amag / a_max >= self.tight_tol or math.sin(target_tilt) < 1e-6:
+            self.active = False
+            self.tilt = cur_tilt
+            u = a / amag
+            return u, np.zeros(3), math.acos(float(np.clip(u[2], -1, 1))), 1.0
+        rho = min(1.0, h / (a_max * math.sin(target_tilt)))
+        phi0 = math.atan2(a[1], a[0]) if h > 1e-12 else 0.0
+        if not self.active:
+            # start the sweep from the current azimuth and tilt of the thrust axis (no jump)
+            self.phi = math.atan2(ca[1], ca[0]) if math.hypot(ca[0], ca[1]) > 1e-6 else phi0
+            self.tilt = cur_tilt
+            self.lag = 0.0
+            self._last_cmd_phi = None
+            self.active = True
+        # the loop's azimuth lag: commanded (last tick) minus measured, low-passed over ~0.2 s
+        if self._last_cmd_phi is not None and cur_tilt > 0.05:
+            meas = math.atan2(ca[1], ca[0])
+            err = (self._last_cmd_phi - meas + math.pi) % (2.0 * math.pi) - math.pi
+            self.lag += (min(max(err, -1.0), 1.0) - self.lag) * min(1.0, dt_s / 0.2)
+        step = self.tilt_rate * dt_s
+        self.tilt += min(max(target_tilt - self.tilt, -step), step)
+        s = math.sin(self.tilt)
+        kappa = 2.0 * rho / (1.0 + rho * rho)
+        phidot = self.rate * (1.0 - kappa * math.cos(self.phi - phi0))
+        self.phi = (self.phi + phidot * dt_s + math.pi) % (2.0 * math.pi) - math.pi
+        ph = self.phi + phidot * self.lead_s + max(self.lag, 0.0)  # ahead by the loop's lag
+        self._last_cmd_phi = ph
+        u = np.array([s * math.cos(ph), s * math.sin(ph), math.cos(self.tilt)])
+        u_dot = np.array([-s * math.sin(ph) * phidot, s * math.cos(ph) * phidot, 0.0])
+        return u, u_dot, self.tilt, rho
