@@ -50,3 +50,16 @@ def test_actuators_joint_layout():
     assert list(m.name) == list(cv.ACTUATOR_JOINTS)
     assert m.position[0] == 0.01 and m.position[1] == -0.02 and m.velocity[2] == 50.0
     assert m.effort[2] == 0.003 and m.effort[3] == 14.0 and m.effort[4] == 0.0
+
+
+def test_motor_fire_offset_round_trip():
+    assert cv.motor_fire_offset(cv.motor_msg(1, False)) is None
+    assert cv.motor_fire_offset(cv.motor_msg(1, True)) == 0.0
+    assert cv.motor_fire_offset(cv.motor_msg(1, True, 0.0125)) == pytest.approx(0.0125)
+    m = cv.motor_msg(1, True, float("nan"))
+    assert cv.motor_fire_offset(m) == 0.0  # a bad offset fires at the stamp
+
+
+def test_guidance_status_round_trip():
+    t, phase, vals = cv.guidance_status_fields(cv.guidance_status_msg(7, "trajectory", "DESCENT", {"cost_now": 1.5}))
+    assert (t, phase) == (7, "DESCENT") and float(vals["cost_now"]) == 1.5

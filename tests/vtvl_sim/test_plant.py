@@ -205,3 +205,18 @@ def test_ballistic_default_flight_touches_down():
     ap = next(e.values["altitude_m"] for o in outs for e in o.events if e.name == "apogee")
     ap_vac = next(e.values["altitude_m"] for o in vac for e in o.events if e.name == "apogee")
     assert ap < ap_vac
+
+
+def test_landing_fire_instant_inside_the_tick():
+    """A fire command with an offset fires the igniter at t_k + offset; the ignition delay runs from there (the
+    instant is not rounded to the 20 ms grid)."""
+    cfg = _vacuum_cfg(landing=True)
+    plant = Plant.from_config(cfg, CONFIG_DIR, seed=0)
+    events = []
+    for k in range(200):
+        fire = k >= 100
+        events += plant.step(np.zeros(3), fire, 0.0137 if fire else 0.0).events
+    fire_ev = next(e for e in events if e.name == "landing_fire_command")
+    ign = next(e for e in events if e.name == "landing_ignition")
+    assert fire_ev.t_s == pytest.approx(2.0137, abs=1e-12)
+    assert ign.t_s == pytest.approx(2.0137 + cfg.landing_motor.ignition_delay_s, abs=1e-12)

@@ -56,7 +56,7 @@ class TrajectorySection:
     pad_weight_1_s2: float = spec(0.02, "1/s^2", 0.0, 100.0, "cost of the miss distance, (m/s)^2 per m^2")
     smooth_weight_s2: float = spec(0.01, "s^2", 0.0, 100.0, "cost of changes of the mean thrust acceleration")
     ground_penalty_m_s2: float = spec(2000.0, "m/s^2", 0.0, 1e7, "cost per m of the CG below the ground before burnout")
-    shed_weight_s3: float = spec(0.01, "s^3", 0.0, 100.0, "cost of the vertical thrust given up (squared, per second)")
+    shed_weight_s3: float = spec(1.0, "s^3", 0.0, 100.0, "cost of the vertical thrust given up (squared, per second)")
     cone_rate_rad_s: float = spec(2.0, "rad/s", 0.1, 20.0, "azimuth rate of the coning that realises a relaxed thrust")
     lead_s: float = spec(0.1, "s", 0.0, 1.0, "the coning azimuth is commanded this far ahead (actuator and loop lag)")
     replan_ticks: int = spec(1, "-", 1, 50, "replan every this many ticks during the burn (1 = 50 Hz)")

@@ -83,15 +83,7 @@ class ThrustEstimator:
     def __init__(self, model: GuidanceModel, onset_n: float = 3.0):
         self.model = model
         self.onset_n = onset_n
-        tn = model.landing.time_s if model.landing is not None else np.array([0.0, 1.0])
-        fn = model.landing.thrust_n if model.landing is not None else np.zeros(2)
-        above = np.flatnonzero(np.asarray(fn) >= onset_n)
-        if len(above) == 0:
-            self.t_onset_nominal = 0.0
-        else:
-            i = int(above[0])
-            t0, t1, f0, f1 = tn[max(i - 1, 0)], tn[i], fn[max(i - 1, 0)], fn[i]
-            self.t_onset_nominal = float(t1 if f1 == f0 else t0 + (onset_n - f0) * (t1 - t0) / (f1 - f0))
+        self.t_onset_nominal = self._onset_time(1.0)
         self.t_fire: float | None = None
         self.t_ignition: float | None = None
         self.detected = False
@@ -99,14 +91,39 @@ class ThrustEstimator:
         self._i_meas = 0.0
         self._i_nom = 0.0
         self._t_last: float | None = None
+        self._prev: tuple[float, float] | None = None
+        self._t_cross = 0.0
+
+    def _onset_time(self, scale: float) -> float:
+        """Time after ignition at which a motor of impulse ``scale`` first reaches ``onset_n``."""
+        m = self.model.landing
+        if m is None:
+            return 0.0
+        tn, fn = np.asarray(m.time_s, float), scale * np.asarray(m.thrust_n, float)
+        above = np.flatnonzero(fn >= self.onset_n)
+        if len(above) == 0:
+            return 0.0
+        i = int(above[0])
+        if i == 0:
+            return float(tn[0])
+        t0, t1, f0, f1 = tn[i - 1], tn[i], fn[i - 1], fn[i]
+        return float(t0 + (self.onset_n - f0) * (t1 - t0) / (f1 - f0))
 
     def fired(self, t_fire_s: float) -> None:
         self.t_fire = t_fire_s
         self.t_ignition = t_fire_s + self.model.ignition_delay_s
 
-    def update(self, samples: list[tuple[float, np.ndarray]], v_n: np.ndarray, axis_n: np.ndarray, z_m: float) -> None:
-        """Feed the tick's accelerometer samples ``(t_s, f_b)``."""
-        if self.t_fire is None:
+    def update(
+        self,
+        samples: list[tuple[float, np.ndarray]],
+        v_n: np.ndarray,
+        axis_n: np.ndarray,
+        z_m: float,
+        feet_height_m: float = math.inf,
+    ) -> None:
+        """Feed the tick's accelerometer samples ``(t_s, f_b)``. Within 0.1 m of the ground the estimate is frozen
+        (the legs' reaction would read as thrust)."""
+        if self.t_fire is None or feet_height_m < 0.1:
             return
         m_ = self.model
         for t, f in samples:
@@ -119,8 +136,15 @@ class ThrustEstimator:
             if not self.detected:
                 if t_meas > self.onset_n:
                     self.detected = True
-                    self.t_ignition = t - self.t_onset_nominal
+                    t_cross = t
+                    if self._prev is not None and t_meas > self._prev[1]:  # interpolate the crossing
+                        t0, f0 = self._prev
+                        t_cross = t0 + (self.onset_n - f0) * (t - t0) / (t_meas - f0)
+                    self._t_cross = t_cross
+                    self.t_ignition = t_cross - self.t_onset_nominal
                     self._t_last = t
+                else:
+                    self._prev = (t, t_meas)
                 continue
             dt = t - self._t_last if self._t_last is not None else 0.0
             self._t_last = t
@@ -131,6 +155,8 @@ class ThrustEstimator:
             self._i_nom += float(m_.landing_thrust(tau)) * dt
             if self._i_nom > 2.0:
                 self.scale = float(np.clip(self._i_meas / self._i_nom, 0.7, 1.3))
+                # a weaker motor reaches the onset threshold later after its ignition
+                self.t_ignition = self._t_cross - self._onset_time(self.scale)
 
 
 class Guidance:
@@ -244,7 +270,7 @@ class Guidance:
         tilt = math.acos(float(np.clip(axis[2], -1.0, 1.0)))
         feet = self.model.feet_height(float(nav.p_n[2]), tilt, cg) if valid else math.inf
         if self.fired:
-            self.thrust.update(imu, nav.v_n, axis, float(nav.p_n[2]))
+            self.thrust.update(imu, nav.v_n, axis, float(nav.p_n[2]), feet)
             t_ig = self.thrust.t_ignition
             self.phases.t_burnout_s = (t_ig if t_ig is not None else math.inf) + self.model.landing_burn_s
         phase = self.phases.step(t, [f for _t, f in imu], np.asarray(nav.v_n, float), valid, feet)

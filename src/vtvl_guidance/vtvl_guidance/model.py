@@ -77,16 +77,14 @@ class GuidanceModel:
         tau = np.asarray(tau_s, dtype=float)
         if self.landing is None:
             return np.zeros_like(tau)
-        return scale * np.interp(tau, self.landing.time_s, self.landing.thrust_n, left=0.0, right=0.0)
+        return scale * np.asarray(self.landing.thrust(tau), dtype=float)
 
     def landing_impulse(self, tau_s: float | np.ndarray, scale: float = 1.0) -> np.ndarray:
         """Landing-motor impulse delivered ``tau_s`` after ignition, N s."""
         tau = np.asarray(tau_s, dtype=float)
         if self.landing is None:
             return np.zeros_like(tau)
-        return scale * np.interp(
-            tau, self.landing.time_s, self.landing.cum_impulse_ns, left=0.0, right=self.landing.total_impulse_ns
-        )
+        return scale * np.asarray(self.landing.impulse(tau), dtype=float)  # the exact integral of the curve
 
     def landing_mass(self, tau_s: float | np.ndarray, scale: float = 1.0) -> np.ndarray:
         """Vehicle mass ``tau_s`` after landing ignition (ascent spent), kg: the propellant burns in proportion to

@@ -72,7 +72,7 @@ class TrajectoryConfig:
     pad_weight_1_s2: float = 0.02
     smooth_weight_s2: float = 0.01
     ground_penalty_m_s2: float = 2000.0
-    shed_weight_s3: float = 0.01
+    shed_weight_s3: float = 1.0
     cone_rate_rad_s: float = 3.0
     lead_s: float = 0.1
 

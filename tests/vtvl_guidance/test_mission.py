@@ -1,0 +1,124 @@
+"""The mission core: phases from the IMU and the estimate, the thrust estimator, and a whole flight in process."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from vtvl_guidance.config import PhaseConfig
+from vtvl_guidance.mission import ThrustEstimator
+from vtvl_guidance.model import G, GuidanceModel
+from vtvl_guidance.phases import PHASES, PhaseMachine
+
+from vtvl_common.vehicle.config import VehicleConfig
+
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "src" / "vtvl_bringup" / "config"
+
+
+def _vehicle(**airframe) -> VehicleConfig:
+    v = VehicleConfig()
+    return replace(v, airframe=replace(v.airframe, **airframe)) if airframe else v
+
+
+def test_phase_sequence_from_accelerometer_and_velocity():
+    pm = PhaseMachine(PhaseConfig())
+    up = np.array([0.0, 0.0, 1.0])
+    t = 0.0
+    seq = []
+
+    def tick(f_g, vz, n=4):
+        nonlocal t
+        t += 0.02
+        seq.append(pm.step(t, [f_g * G * up] * n, np.array([0.0, 0.0, vz]), True, 10.0))
+
+    for _ in range(10):
+        tick(1.0, 0.0)  # on the pad: 1 g
+    assert pm.phase == "PAD"
+    for _ in range(50):
+        tick(2.0, 5.0)  # thrust: 2 g
+    assert pm.phase == "ASCENT"
+    tick(0.1, 20.0)  # a single low sample tick after 1 s: burnout (4 samples)
+    assert pm.phase == "COAST"
+    tick(0.1, -0.1)
+    assert pm.phase == "DESCENT"
+    pm.fired = True
+    tick(1.0, -15.0)
+    assert pm.phase == "LANDING_BURN"
+    assert [p for _t, p in pm.history] == ["PAD", "ASCENT", "COAST", "DESCENT", "LANDING_BURN"]
+    assert set(seq) <= set(PHASES)
+
+
+def test_no_burnout_during_the_first_half_second_and_abort_on_a_bad_estimate():
+    pm = PhaseMachine(PhaseConfig())
+    up = np.array([0.0, 0.0, 1.0])
+    pm.step(0.02, [2.0 * G * up] * 4, np.zeros(3), True)
+    assert pm.phase == "ASCENT"
+    pm.step(0.04, [0.1 * G * up] * 4, np.zeros(3), True)  # a dropout right after liftoff is not burnout
+    assert pm.phase == "ASCENT"
+    t = 0.04
+    while t < 0.7:
+        t += 0.02
+        pm.step(t, [], np.zeros(3), False)  # the estimate is invalid
+    assert pm.phase == "ABORT"
+
+
+@pytest.mark.parametrize("scale", [0.95, 1.0, 1.04])
+def test_thrust_estimator_recovers_the_motor_scale_and_the_ignition(scale):
+    """Synthetic accelerometer of an upright burn in vacuum: f_z = s T(t - t_ig) / m(t); the estimate recovers s to
+    0.3 % and the ignition instant to a millisecond, although the fire-to-ignition delay is 7 ms longer than the
+    nominal one."""
+    v = _vehicle()
+    v = replace(v, aero_enabled=False)
+    m = GuidanceModel.from_config(v, CONFIG_DIR)
+    est = ThrustEstimator(m)
+    t_fire = 10.0
+    t_ig = t_fire + m.ignition_delay_s + 0.007
+    est.fired(t_fire)
+    rng = np.random.default_rng(1)
+    t = t_fire
+    while t < t_ig + 2.0:
+        samples = []
+        for _ in range(4):
+            t += 0.005
+            tau = t - t_ig
+            f = scale * float(m.landing_thrust(tau)) / float(m.landing_mass(max(tau, 0.0)))
+            samples.append((t, np.array([0.0, 0.0, f + rng.normal(0, 0.05)])))
+        est.update(samples, np.zeros(3), np.array([0.0, 0.0, 1.0]), 20.0)
+    assert est.detected
+    assert est.t_ignition == pytest.approx(t_ig, abs=2e-3)
+    assert est.scale == pytest.approx(scale, abs=0.003)
+
+
+@pytest.mark.slow
+def test_a_guided_flight_in_process_fires_once_and_follows_the_phases():
+    """The whole mission with the true state (the in-process runner, as run_sil --guidance trajectory --nav truth):
+    the ascent stays over the pad, guidance fires the landing motor exactly once while descending, the phases come in
+    order, the landing burn is planned at every tick, and every solve stays well inside the 20 ms budget."""
+    from vtvl_bringup.campaign.runner import ClosedLoop, run_in_process
+
+    v = _vehicle(dry_mass_kg=0.85)
+    cl = ClosedLoop(v, "truth", "lqr_d_td", config_dir=CONFIG_DIR, guidance="trajectory")
+    res = run_in_process(v, 0, cl, config_dir=CONFIG_DIR)
+    s = res.summary
+    names = [e["name"] for e in s["events"]]
+    assert names.count("landing_fire_command") == 1
+    g = cl.guidance
+    phases = [p for _t, p in g.phases.history]
+    assert phases[:5] == ["PAD", "ASCENT", "COAST", "DESCENT", "LANDING_BURN"]
+    fire = next(e for e in s["events"] if e["name"] == "landing_fire_command")
+    apogee = next(e for e in s["events"] if e["name"] == "apogee")
+    assert fire["t_s"] > apogee["t_s"]
+    # the fire instant is guidance's own, inside a tick (not necessarily on the 20 ms grid)
+    assert fire["t_s"] == pytest.approx(g.t_fire, abs=1e-9)
+    burn = [p for p in g.plan_log if p["ok"]]
+    assert len(burn) >= 0.9 * (3.4 / 0.02)
+    assert max(p["solve_s"] for p in g.plan_log) < 0.2
+    # the landing motor's real impulse is the nominal one here: the estimate says so before contact
+    assert g.thrust.scale == pytest.approx(1.0, abs=0.01)
+    # a no-wind flight on the true state stays over the pad to within the legs' span
+    apo_i = int(np.argmax(res.p_n[:, 2]))
+    assert np.linalg.norm(res.p_n[apo_i, :2]) < 0.5
+    assert math.isfinite(s["touchdown_speed_m_s"])

@@ -1,0 +1,132 @@
+"""Landing trajectory optimisation (§5.2 convexified): the plan against independent integrations and the
+realisation of a relaxed (coning) mean thrust."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from vtvl_guidance.model import G, GuidanceModel
+from vtvl_guidance.trajectory import ConingRealiser, LandingOptimizer, TrajectoryConfig
+
+from vtvl_common.vehicle.config import VehicleConfig
+
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "src" / "vtvl_bringup" / "config"
+
+
+def _model(aero: bool = True, dry_mass_kg: float = 0.85) -> GuidanceModel:
+    v = VehicleConfig(aero_enabled=aero)
+    v = replace(v, airframe=replace(v.airframe, dry_mass_kg=dry_mass_kg))
+    return GuidanceModel.from_config(v, CONFIG_DIR)
+
+
+def _vertical_burn(model: GuidanceModel, z0: float, v0: float, t_end: float, scale: float = 1.0):
+    """Independent reference: the 1-D burn z'' = s T(t)/m(t) - g (vacuum), integrated with scipy."""
+
+    def rhs(t, y):
+        m = model.landing_mass(t)
+        return [y[1], scale * float(model.landing_thrust(t)) / m - G]
+
+    sol = solve_ivp(rhs, (0.0, t_end), [z0, v0], rtol=1e-10, atol=1e-12, max_step=0.005, dense_output=True)
+    return sol
+
+
+def test_tight_vertical_plan_matches_the_1d_burn_in_vacuum():
+    """With tilt forbidden (max tilt ~0) the plan can only burn straight up: its node states must equal the 1-D
+    burn of the same motor (paper eq. 49), to the ZOH discretisation of the thrust (exact impulse per interval)."""
+    m = _model(aero=False)
+    opt = LandingOptimizer(m, TrajectoryConfig(nodes=40, max_tilt_rad=math.radians(0.5)))
+    z0, v0 = 30.0, -17.0
+    plan = opt.solve(0.0, 0.0, [0.0, 0.0, z0], [0.0, 0.0, v0], [0.0, 0.0, 1.0])
+    assert plan.ok
+    ref = _vertical_burn(m, z0, v0, m.landing_burn_s)
+    z_ref, v_ref = ref.sol(plan.t_s)
+    np.testing.assert_allclose(plan.v_n[:, 2], v_ref, atol=0.01)  # impulse exact per interval: velocity exact
+    np.testing.assert_allclose(plan.p_n[:, 2], z_ref, atol=0.02)  # position: ZOH within an interval
+    assert np.all(plan.tightness > 0.999)  # nothing to shed, nothing shed
+
+
+def test_a_surplus_is_shed_and_the_burn_ends_at_the_aim_height():
+    """From a state with a Δv surplus (the vertical burn stops high), the plan sheds it (|a| < A: coning) and ends
+    near the aim height, slow; the planned trajectory is what the point-mass dynamics give for its own thrust."""
+    m = _model(aero=False)
+    cfg = TrajectoryConfig()
+    opt = LandingOptimizer(m, cfg)
+    z0, v0 = 29.5, -17.0
+    z_bo, v_bo = _vertical_burn(m, z0, v0, m.landing_burn_s).sol(m.landing_burn_s)
+    floor = m.standing_cg_height(m.mass_cg(m.landing.total_impulse_ns)[1])
+    assert z_bo > floor + 1.0  # the straight burn would stop high and climb: a surplus
+    td_vertical = math.sqrt(v_bo * v_bo + 2.0 * G * (z_bo - floor))  # ~8 m/s: the fall from where it stops
+    plan = opt.solve(0.0, 0.0, [0.0, 0.0, z0], [0.0, 0.0, v0], [0.0, 0.0, 1.0])
+    assert plan.ok
+    assert plan.touchdown_speed_m_s < min(1.5, 0.2 * td_vertical)
+    burning = plan.a_max > 1.0
+    assert plan.tightness[burning].min() < 0.99  # something was shed
+    assert plan.p_n[-1, 2] == pytest.approx(floor + cfg.aim_height_m, abs=0.05)
+    # the plan's states follow from its own accelerations (double-integrator check, vacuum)
+    dt = np.diff(plan.t_s)
+    acc = plan.a_n + np.array([0.0, 0.0, -G])
+    np.testing.assert_allclose(plan.v_n[1:], plan.v_n[:-1] + dt[:, None] * acc, atol=1e-5)
+    # eq. 56 and the tilt bound hold for the mean direction
+    d = plan.a_n / plan.a_max[:, None]
+    assert np.all(d[:, 2] >= math.cos(cfg.max_tilt_rad) - 1e-6)
+    turn = np.linalg.norm(np.diff(d, axis=0), axis=1)
+    assert np.all(turn <= cfg.max_turn_rate_rad_s * dt[1:] + 1e-5)
+
+
+def test_the_plan_aims_at_the_pad():
+    """Starting 4 m east of the pad with a surplus to spend, the plan ends nearer the pad than it started."""
+    m = _model(aero=False)
+    opt = LandingOptimizer(m, TrajectoryConfig(pad_weight_1_s2=0.2))
+    plan = opt.solve(0.0, 0.0, [4.0, 0.0, 31.0], [0.0, 0.0, -17.0], [0.0, 0.0, 1.0])
+    assert plan.ok
+    assert abs(plan.p_n[-1, 0]) < 2.0
+    assert np.linalg.norm(plan.v_n[-1, :2]) < 0.5
+
+
+def test_aero_tilt_model_matches_the_plant_aero_at_small_tilt():
+    """f_aero(θ) ≈ f0 + κ (1 - cos θ) e_z - λ sin θ e_x (the affine model the optimiser uses): the vertical part, the
+    one that decides the shedding, within 10 % at 10°; the lateral part grows faster than sin θ (secant at 14°:
+    within 30 %)."""
+    m = _model()
+    cg = m.mass_cg(0.0)[1]
+    for speed in (8.0, 15.0, 25.0):
+        f0, kappa, lam = m.aero_tilt_model(np.array([0.0, 0.0, -speed]), 20.0, cg)
+        assert kappa > 0.0 and lam > 0.0  # tilting brakes more (tail-first) and pushes back against the tilt
+        th = math.radians(10.0)
+        f = m.aero_force_n(np.array([0.0, 0.0, -speed]), np.array([math.sin(th), 0.0, math.cos(th)]), 20.0, cg)
+        pred = f0 + np.array([-lam * math.sin(th), 0.0, kappa * (1.0 - math.cos(th))])
+        assert abs(f[2] - pred[2]) < 0.1 * abs(f[2])
+        assert abs(f[0] - pred[0]) < 0.3 * abs(f[0])
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.4, 0.8])
+def test_coning_realises_the_mean_thrust(rho):
+    """The realiser's instantaneous direction, averaged over its sweep, has the planned mean a / A: vertical
+    component cos θ and horizontal mean of length ρ sin θ toward φ_0 (the convexification's realisability)."""
+    tilt = math.radians(15.0)
+    phi0 = 0.7
+    A = 14.0
+    a = A * np.array([rho * math.sin(tilt) * math.cos(phi0), rho * math.sin(tilt) * math.sin(phi0), math.cos(tilt)])
+    r = ConingRealiser(3.0, tilt_rate_rad_s=100.0)
+    dt = 1e-3
+    axis = np.array([math.sin(tilt), 0.0, math.cos(tilt)])
+    us = []
+    for _ in range(40000):  # ~ 20 sweeps
+        u, _ud, _t, _rho = r.direction(a, A, dt, axis)
+        us.append(u)
+        axis = u  # a perfect attitude loop
+    mean = np.mean(us, axis=0)
+    np.testing.assert_allclose(mean, a / A, atol=0.01)
+
+
+def test_tight_mean_is_flown_as_a_plain_tilt():
+    r = ConingRealiser(3.0)
+    a = 14.0 * np.array([math.sin(0.2), 0.0, math.cos(0.2)])
+    u, u_dot, tilt, rho = r.direction(a, 14.0, 0.02, np.array([0.0, 0.0, 1.0]))
+    np.testing.assert_allclose(u, a / 14.0, atol=1e-12)
+    assert tilt == pytest.approx(0.2) and rho == 1.0 and np.all(u_dot == 0.0)
