@@ -58,6 +58,13 @@ def main() -> int:
             f"(p50/p99/max){target.get(name, '')}; flight with riekf in-process {c['rtf']:6.1f}x{rtf_t}"
             + (f"; {c['fallbacks']} fallbacks" if c["fallbacks"] else "")
         )
+    for scheme in ("trajectory", "ignition"):
+        g = bench.guidance_bench(scheme)
+        print(
+            f"guidance {scheme:10s}: {g['p50_ms']:6.2f} / {g['p99_ms']:6.2f} / {g['max_ms']:6.2f} ms per replan "
+            f"(p50/p99/max, {g['replans']} replans)   [p99 <= 20 ms]; mission with riekf in-process "
+            f"{g['rtf']:5.1f}x real time ({g['verdict']})"
+        )
     if a.plant_only:
         return 0
     for label, ctrl, rec, nav in (

@@ -24,16 +24,9 @@ import _venv
 
 _venv.ensure()
 
-import yaml  # noqa: E402
 
 from vtvl_bringup.campaign import nav as campaign  # noqa: E402
-
-
-def _kv(text: str):
-    key, sep, value = text.partition("=")
-    if not sep:
-        raise argparse.ArgumentTypeError(f"expected key=value, got {text!r}")
-    return key.strip(), yaml.safe_load(value)
+from vtvl_common.params import key_value  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -47,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     w = ap.add_mutually_exclusive_group()
     w.add_argument("--workers", type=int, default=None, help="process-pool size (0: run in this process)")
     w.add_argument("--scheduler", default=None, help="Dask scheduler address, or 'local' for a local cluster")
-    ap.add_argument("--set", type=_kv, action="append", default=[], metavar="KEY=VALUE", help="vehicle override")
+    ap.add_argument("--set", type=key_value, action="append", default=[], metavar="KEY=VALUE", help="vehicle override")
     ap.add_argument("--out", default=None, help="output directory (default runs/nav_campaign-<time>)")
     ap.add_argument("--no-series", action="store_true", help="do not store per-tick NEES series in the JSON")
     a = ap.parse_args(argv)

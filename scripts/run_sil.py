@@ -22,16 +22,9 @@ import _venv
 
 _venv.ensure()
 
-import yaml  # noqa: E402
 
 from vtvl_bringup.launch import sil  # noqa: E402
-
-
-def _kv(text: str) -> tuple[str, object]:
-    key, sep, value = text.partition("=")
-    if not sep or not key:
-        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
-    return key.strip(), yaml.safe_load(value)
+from vtvl_common.params import key_value  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -47,11 +40,20 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument(
         "--set",
-        type=_kv,
+        type=key_value,
         action="append",
         default=[],
         metavar="KEY=VALUE",
         help="override one vehicle parameter, e.g. wind.turbulence_intensity_m_s=1.0",
+    )
+    ap.add_argument(
+        "--plant-set",
+        type=key_value,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="vehicle parameter of the plant only: guidance and control keep the nominal value (a dispersed "
+        "vehicle, e.g. landing_motor.thrust_scale=0.97; the mission campaign prints its failures this way)",
     )
     ap.add_argument(
         "--controller",
@@ -63,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--list-controllers", action="store_true", help="print the controller names, one per line")
     ap.add_argument(
         "--control-set",
-        type=_kv,
+        type=key_value,
         action="append",
         default=[],
         metavar="KEY=VALUE",
@@ -77,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument(
         "--nav-set",
-        type=_kv,
+        type=key_value,
         action="append",
         default=[],
         metavar="KEY=VALUE",
@@ -93,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument(
         "--guidance-set",
-        type=_kv,
+        type=key_value,
         action="append",
         default=[],
         metavar="KEY=VALUE",
@@ -102,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--gnss", action="store_true", help="carry a GNSS receiver (vehicle gnss.enabled) and use it")
     ap.add_argument(
         "--open-loop",
-        type=_kv,
+        type=key_value,
         action="append",
         default=[],
         metavar="KEY=VALUE",
@@ -149,6 +151,7 @@ def main(argv: list[str] | None = None) -> int:
         control_overrides=dict(a.control_set),
         guidance=a.guidance,
         guidance_overrides=dict(a.guidance_set),
+        plant_overrides=dict(a.plant_set),
         bag=a.bag,
         record=not a.no_bag,
         run_dir=a.run_dir,

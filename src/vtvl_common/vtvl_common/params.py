@@ -334,3 +334,13 @@ def params_yaml(nodes: dict[str, dict[str, Any]]) -> str:
     """A ROS 2 parameter file for several nodes: ``{node: {dotted key: value}}`` -> YAML text."""
     doc = {node: {"ros__parameters": nest(flat)} for node, flat in nodes.items()}
     return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
+
+
+def key_value(text: str) -> tuple[str, Any]:
+    """``"KEY=VALUE"`` -> ``(KEY, VALUE)`` with the value read as YAML (numbers, booleans, lists, strings), for
+    command-line overrides (``--set``, ``--control-set``, ...). Raises ValueError on a missing ``=`` or key
+    (argparse reports it as an invalid argument)."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise ValueError(f"expected KEY=VALUE, got {text!r}")
+    return key.strip(), yaml.safe_load(value)

@@ -51,19 +51,40 @@ class TrajectorySection:
     max_turn_rate_rad_s: float = spec(
         2.0, "rad/s", 0.01, 20.0, "largest turn rate of the mean thrust direction (eq. 56)"
     )
+    max_tilt_rate_rad_s: float = spec(
+        0.5,
+        "rad/s",
+        0.01,
+        20.0,
+        "largest rate of change of the realised tilt (the attitude loop's slew, ~0.45 s for 20 deg)",
+    )
     upright_s: float = spec(0.6, "s", 0.0, 3.0, "the thrust points straight up over the last part of the burn (eq. 55)")
     aim_height_m: float = spec(0.05, "m", 0.0, 2.0, "feet above the ground at burnout (the fall after it is short)")
     pad_weight_1_s2: float = spec(0.02, "1/s^2", 0.0, 100.0, "cost of the miss distance, (m/s)^2 per m^2")
     smooth_weight_s2: float = spec(0.01, "s^2", 0.0, 100.0, "cost of changes of the mean thrust acceleration")
     ground_penalty_m_s2: float = spec(2000.0, "m/s^2", 0.0, 1e7, "cost per m of the CG below the ground before burnout")
+    end_window_s: float = spec(0.8, "s", 0.05, 5.0, "half the nodes cover this last part of the burn")
+    floor_margin_m: float = spec(
+        0.04, "m", 0.0, 2.0, "the CG's path stays this far above the feet-on-the-ground height before burnout"
+    )
     shed_weight_s3: float = spec(1.0, "s^3", 0.0, 100.0, "cost of the vertical thrust given up (squared, per second)")
     cone_rate_rad_s: float = spec(2.0, "rad/s", 0.1, 20.0, "azimuth rate of the coning that realises a relaxed thrust")
     lead_s: float = spec(0.1, "s", 0.0, 1.0, "the coning azimuth is commanded this far ahead (actuator and loop lag)")
+    disturbance_time_s: float = spec(
+        0.0, "s", 0.0, 10.0, "time constant of the measured vertical-acceleration error fed to the plans (0: off)"
+    )
+    plan_lead_s: float = spec(0.1, "s", 0.0, 1.0, "the thrust direction flown is the plan's this far ahead (loop lag)")
     replan_ticks: int = spec(1, "-", 1, 50, "replan every this many ticks during the burn (1 = 50 Hz)")
     fire_candidates: int = spec(4, "-", 1, 20, "fire instants tried inside the coming tick")
     lookahead_ticks: int = spec(2, "-", 1, 20, "later ticks the fire-now candidate must beat")
+    expected_cost_window: float = spec(
+        200.0, "m^2/s^2", 0.0, 1e9, "below this nominal cost the fire decision compares expected costs over the scatter"
+    )
     motor_scatter_sigma: float = spec(
         0.02, "-", 0.0, 0.2, "std of the landing motor's impulse (for the expected cost of a fire instant)"
+    )
+    ignition_delay_scatter_s: float = spec(
+        0.02, "s", 0.0, 0.5, "half-range of the landing motor's ignition delay about nominal (expected cost)"
     )
 
     def to_trajectory_config(self) -> TrajectoryConfig:
@@ -71,12 +92,15 @@ class TrajectorySection:
             nodes=self.nodes,
             max_tilt_rad=self.max_tilt_rad,
             max_turn_rate_rad_s=self.max_turn_rate_rad_s,
+            max_tilt_rate_rad_s=self.max_tilt_rate_rad_s,
             upright_s=self.upright_s,
             aim_height_m=self.aim_height_m,
             pad_weight_1_s2=self.pad_weight_1_s2,
             smooth_weight_s2=self.smooth_weight_s2,
             ground_penalty_m_s2=self.ground_penalty_m_s2,
             shed_weight_s3=self.shed_weight_s3,
+            end_window_s=self.end_window_s,
+            floor_margin_m=self.floor_margin_m,
             cone_rate_rad_s=self.cone_rate_rad_s,
             lead_s=self.lead_s,
         )

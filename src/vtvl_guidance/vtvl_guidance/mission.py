@@ -35,6 +35,8 @@ __all__ = ["NavEstimate", "GuidanceOutput", "ThrustEstimator", "Guidance"]
 _UP = np.array([0.0, 0.0, 1.0])
 #: three-point Gauss-Hermite rule for E[f(s)], s ~ N(1, sigma^2): nodes 1 + k sigma, weights
 _GH = ((-math.sqrt(3.0), 1.0 / 6.0), (0.0, 2.0 / 3.0), (math.sqrt(3.0), 1.0 / 6.0))
+#: three-point Gauss-Legendre rule for E[f(d)], d uniform on [-δ, δ]: nodes k δ, weights
+_GL = ((-math.sqrt(0.6), 5.0 / 18.0), (0.0, 4.0 / 9.0), (math.sqrt(0.6), 5.0 / 18.0))
 
 
 @dataclass
@@ -174,6 +176,7 @@ class Guidance:
         self.t_fire: float | None = None
         self.plan: BurnPlan | None = None
         self.failed_solves = 0
+        self.disturbance_n = np.zeros(3)  # vertical acceleration the plans miss (measured during the burn)
         self._k = 0
         self.plan_log: list[dict[str, float]] = []
         self.fire_log: list[dict[str, float]] = []
@@ -216,18 +219,46 @@ class Guidance:
             d = np.array([s * d[0] / h, s * d[1] / h, math.cos(c.max_tilt_rad)])
         return d
 
-    def _cost(self, t_now: float, t_fire: float, nav: NavEstimate, axis: np.ndarray, scale: float) -> float:
-        """Cost of a landing burn fired at ``t_fire`` with a motor of impulse ``scale`` (coast, then one solve)."""
-        t_ig = t_fire + self.model.ignition_delay_s
+    def _cost(
+        self, t_now: float, t_fire: float, nav: NavEstimate, axis: np.ndarray, scale: float, delay_error_s: float = 0.0
+    ) -> float:
+        """Cost of a landing burn fired at ``t_fire`` with a motor of impulse ``scale`` whose ignition comes
+        ``delay_error_s`` later than nominal (coast, then one solve)."""
+        t_ig = t_fire + self.model.ignition_delay_s + delay_error_s
         p, v = coast(self.model, nav.p_n, nav.v_n, axis, t_ig - t_now)
         plan = self.opt.solve(t_ig, t_ig, p, v, axis, scale=scale, pad_xy=self._pad())
         return plan.cost
 
     def _expected_cost(self, t_now: float, t_fire: float, nav: NavEstimate, axis: np.ndarray) -> float:
-        sig = self.cfg.trajectory.motor_scatter_sigma
-        if sig <= 0.0:
-            return self._cost(t_now, t_fire, nav, axis, 1.0)
-        return sum(w * self._cost(t_now, t_fire, nav, axis, 1.0 + k * sig) for k, w in _GH)
+        """Expected cost over the motor's impulse (normal, σ: 3-point Gauss-Hermite) and its ignition delay
+        (uniform ±δ: 3-point Gauss-Legendre), neither known before the motor burns."""
+        c = self.cfg.trajectory
+        sig, dl = c.motor_scatter_sigma, c.ignition_delay_scatter_s
+        scales = _GH if sig > 0.0 else ((0.0, 1.0),)
+        delays = _GL if dl > 0.0 else ((0.0, 1.0),)
+        return sum(
+            ws * wd * self._cost(t_now, t_fire, nav, axis, 1.0 + ks * sig, kd * dl)
+            for ks, ws in scales
+            for kd, wd in delays
+        )
+
+    def _update_disturbance(self, t: float, q_nb: np.ndarray, imu, feet_height_m: float) -> None:
+        """Integrate the gap between the vertical acceleration measured over the last tick (accelerometer, rotated
+        by the estimate, plus gravity) and the one the current plan predicted for it: what the plans miss (the
+        thrust off the body axis while the gimbal works, the attitude loop's lag, aero model error). Frozen near
+        the ground (the legs)."""
+        c = self.cfg.trajectory
+        if self.plan is None or not self.plan.ok or not imu or feet_height_m < 0.1 or c.disturbance_time_s <= 0.0:
+            return
+        f_n = np.mean([rotate(q_nb, np.asarray(f, dtype=float)) for _t, f in imu], axis=0)
+        acc = f_n + np.array([0.0, 0.0, -G])
+        pl = self.plan
+        tm = t - 0.5 * self.tick_s
+        k = int(np.clip(np.searchsorted(pl.t_s, tm, side="right") - 1, 0, len(pl.a_n) - 1))
+        acc_pred = (pl.v_n[k + 1] - pl.v_n[k]) / (pl.t_s[k + 1] - pl.t_s[k])
+        gain = min(1.0, self.tick_s / c.disturbance_time_s)
+        self.disturbance_n[2] += gain * float(acc[2] - acc_pred[2])
+        self.disturbance_n[2] = float(np.clip(self.disturbance_n[2], -1.0, 1.0))
 
     def _pad(self) -> tuple[float, float]:
         return (self.cfg.ascent.target_x_m, self.cfg.ascent.target_y_m)
@@ -238,7 +269,9 @@ class Guidance:
         tick = self.tick_s
         c = self.cfg.trajectory
         if self._ignition_table is not None:
-            gamma = self._ignition_table.gamma(float(nav.p_n[2]), float(-nav.v_n[2]))
+            m_ = self.model
+            h = float(nav.p_n[2]) - m_.standing_cg_height(m_.mass_cg(m_.landing.total_impulse_ns)[1])
+            gamma = self._ignition_table.gamma(h, float(-nav.v_n[2]))
             info = {"gamma_s": gamma}
             wait = gamma - self.model.ignition_delay_s
             if wait < tick:
@@ -247,7 +280,10 @@ class Guidance:
         j_now = self._cost(t, t, nav, axis, 1.0)
         j_next = self._cost(t, t + tick, nav, axis, 1.0)
         info = {"cost_now": j_now, "cost_next": j_next}
-        if j_next < j_now and math.isfinite(j_next):
+        # far from the window (the nominal motor would stop well above the ground either way) the nominal cost
+        # alone says wait; near it, every comparison is of the expected cost over the motor's scatter (a weak
+        # motor fired at the nominal optimum lands short: the robust instant is earlier)
+        if j_next < j_now and j_next > c.expected_cost_window:
             return False, 0.0, info
         offsets = [tick * j / c.fire_candidates for j in range(c.fire_candidates)]
         now = [self._expected_cost(t, t + o, nav, axis) for o in offsets]
@@ -293,9 +329,18 @@ class Guidance:
         t_ig = self.thrust.t_ignition
         burning = self.fired and t_ig is not None and t < t_ig + self.model.landing_burn_s
         if burning and valid and self.cfg.scheme == "trajectory":
+            self._update_disturbance(t, q, imu, feet)
             if self.plan is None or self._k % self.cfg.trajectory.replan_ticks == 0:
                 new = self.opt.solve(
-                    t, t_ig, nav.p_n, nav.v_n, axis, scale=self.thrust.scale, pad_xy=self._pad(), warm=self.plan
+                    t,
+                    t_ig,
+                    nav.p_n,
+                    nav.v_n,
+                    axis,
+                    scale=self.thrust.scale,
+                    pad_xy=self._pad(),
+                    warm=self.plan,
+                    disturbance_n=self.disturbance_n,
                 )
                 self.plan_log.append(
                     {
@@ -313,9 +358,17 @@ class Guidance:
                 else:
                     self.failed_solves += 1
             if self.plan.ok:
-                a, a_max = self.plan.accel_at(t + 0.5 * self.tick_s)
+                # the plan a little ahead: the attitude loop takes ~0.1 s to turn the thrust where it is asked
+                a, a_max = self.plan.accel_at(t + 0.5 * self.tick_s + self.cfg.trajectory.plan_lead_s)
                 u, u_dot, tilt_cmd, rho = self.realiser.direction(a, a_max, self.tick_s, axis)
-                info.update({"tilt_cmd_rad": tilt_cmd, "cone_rho": rho, "plan_td_m_s": self.plan.touchdown_speed_m_s})
+                info.update(
+                    {
+                        "tilt_cmd_rad": tilt_cmd,
+                        "cone_rho": rho,
+                        "plan_td_m_s": self.plan.touchdown_speed_m_s,
+                        "disturbance_z_m_s2": float(self.disturbance_n[2]),
+                    }
+                )
         q_nd, w_d = self._attitude_for(q, u, u_dot)
         info["thrust_scale"] = self.thrust.scale
         return GuidanceOutput(t, phase, q_nd, w_d, t_ig if self.fired else None, fire, offset, info)

@@ -18,7 +18,9 @@ lands at burnout.
 The problem per replan (cvxpy, parameters only change between solves, so it is compiled once (DPP) and solved
 by Clarabel):
 
-* nodes ``t_0 = max(now, ignition) ... t_N = burnout``, ``N`` equal intervals; states ``p_k, v_k`` (CG, n frame);
+* nodes ``t_0 = max(now, ignition) ... t_N = burnout``, ``N`` intervals, half of them over the last
+  ``end_window_s`` (the vehicle stops a few cm above the ground there: a dip between coarse nodes would be a
+  contact before burnout); states ``p_k, v_k`` (CG, n frame);
 * ``v_{k+1} = v_k + dt (a_k + w_k)``, ``p_{k+1} = p_k + dt v_k + dt²/2 (a_k + w_k)``, ``w_k = g + f_aero,k/m_k``
   with the **tilt-dependent aerodynamic force affine in the thrust direction**: for a tail-first descent at
   speed ``V`` the plant's aerodynamics give ``f_aero = f_0 + κ (1 - cos θ) e_z - λ sin θ e_tilt`` to good accuracy
@@ -49,6 +51,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -67,12 +70,15 @@ class TrajectoryConfig:
     nodes: int = 20
     max_tilt_rad: float = math.radians(35.0)
     max_turn_rate_rad_s: float = 2.0
+    max_tilt_rate_rad_s: float = 0.5
     upright_s: float = 0.6
     aim_height_m: float = 0.05
     pad_weight_1_s2: float = 0.02
     smooth_weight_s2: float = 0.01
     ground_penalty_m_s2: float = 2000.0
     shed_weight_s3: float = 1.0
+    end_window_s: float = 0.8
+    floor_margin_m: float = 0.04
     cone_rate_rad_s: float = 3.0
     lead_s: float = 0.1
 
@@ -140,18 +146,18 @@ class LandingOptimizer:
             "A": cp.Parameter(n, nonneg=True),
             "invA": cp.Parameter(n, nonneg=True),
             "zmin": cp.Parameter(n),
-            "dt": cp.Parameter(nonneg=True),
-            "hdt2": cp.Parameter(nonneg=True),
+            "dt": cp.Parameter(n, nonneg=True),  # interval lengths (finer near burnout)
             "dw": cp.Parameter((n, 3)),  # dt * w0_k (gravity + aero upright)
             "dp": cp.Parameter((n, 3)),  # dt^2/2 * w0_k
             "Cv": cp.Parameter((n, 3)),  # dt * (1 + c_k): thrust plus its aero coupling, per axis
             "Cp": cp.Parameter((n, 3)),  # dt^2/2 * (1 + c_k)
-            "rate": cp.Parameter(nonneg=True),
+            "rate": cp.Parameter(max(n - 1, 1), nonneg=True),
+            "tilt_rate": cp.Parameter(max(n - 1, 1), nonneg=True),
             "floor": cp.Parameter(n + 1),  # per node: feet on the ground, plus the tilt margin while tilted
             "end_floor": cp.Parameter(),
             "pad": cp.Parameter(2),
-            "sqdt": cp.Parameter(nonneg=True),
-            "Asq": cp.Parameter(n),  # A_k sqrt(dt)
+            "sqdt": cp.Parameter(n, nonneg=True),
+            "Asq": cp.Parameter(n),  # A_k sqrt(dt_k)
         }
         self.P = P
         p = cp.Variable((n + 1, 3))
@@ -161,11 +167,15 @@ class LandingOptimizer:
         self._vars = (p, v, a, s)
         cons = [p[0] == P["x0"][:3], v[0] == P["x0"][3:]]
         cons += [v[1:] == v[:-1] + cp.multiply(P["Cv"], a) + P["dw"]]
-        cons += [p[1:] == p[:-1] + P["dt"] * v[:-1] + cp.multiply(P["Cp"], a) + P["dp"]]
+        cons += [p[1:] == p[:-1] + cp.multiply(P["dt"][:, None], v[:-1]) + cp.multiply(P["Cp"], a) + P["dp"]]
         cons += [cp.norm(a, 2, axis=1) <= P["A"], a[:, 2] >= P["zmin"]]
         dirs = cp.multiply(P["invA"][:, None], a)  # mean direction (scaled by tightness)
         if n > 1:
             cons += [cp.norm(dirs[1:] - dirs[:-1], 2, axis=1) <= P["rate"]]
+            # the realised tilt cannot change faster than the attitude loop turns the vehicle: a coning mean keeps
+            # its direction while its tilt changes, so eq. 56 on the mean does not bound it; bound the shed
+            # 1 - a_z/A = 1 - cos θ instead (|d(1 - cos θ)/dt| <= sin θ_max ω_tilt)
+            cons += [cp.abs(dirs[1:, 2] - dirs[:-1, 2]) <= P["tilt_rate"]]
         cons += [p[1:n, 2] + s[1:n] >= P["floor"][1:n], p[n, 2] + s[n] >= P["end_floor"]]
         c = self.cfg
         obj = (
@@ -178,11 +188,37 @@ class LandingOptimizer:
             obj = obj + c.smooth_weight_s2 * cp.sum_squares(a[1:] - a[:-1])
         # the vertical thrust given up to tilt or coning, squared and spread over the burn: shed what must be shed,
         # evenly (coning at a small tilt is what the attitude loop can follow)
-        obj = obj + c.shed_weight_s3 * cp.sum_squares(P["Asq"] - P["sqdt"] * a[:, 2])
+        obj = obj + c.shed_weight_s3 * cp.sum_squares(P["Asq"] - cp.multiply(P["sqdt"], a[:, 2]))
         self.problem = cp.Problem(cp.Minimize(obj), cons)
         assert self.problem.is_dcp(dpp=True)
         self._prev: BurnPlan | None = None
         self.solve_times_s: list[float] = []
+
+    def _grid(self, t0: float, span: float) -> np.ndarray:
+        """Node times: half the intervals over the last ``end_window_s`` (where the vehicle stops just above the
+        ground and a dip between nodes would be a contact before burnout), the rest over the time before."""
+        n = self.n
+        w = self.cfg.end_window_s
+        n_end = n // 2
+        if span <= w * 1.5 or n < 4:
+            return t0 + span * np.arange(n + 1) / n
+        t_w = t0 + span - w
+        head = t0 + (span - w) * np.arange(n - n_end) / (n - n_end)
+        tail = t_w + w * np.arange(n_end + 1) / n_end
+        return np.r_[head, tail]
+
+    def _position_hold(self, tau: np.ndarray, dt: np.ndarray, sub: int = 16) -> np.ndarray:
+        """Per interval, ``∫ (τ_k+1 - s) T(s) ds / (I_k dt_k / 2)`` (midpoint rule on ``sub`` points): the factor
+        by which the thrust's own shape moves the position more or less than its mean held over the interval."""
+        m_ = self.model
+        out = np.ones(len(dt))
+        for k in range(len(dt)):
+            s = tau[k] + dt[k] * (np.arange(sub) + 0.5) / sub
+            f = np.asarray(m_.landing_thrust(s), dtype=float)
+            tot = float(f.sum())
+            if tot > 1e-9:
+                out[k] = float(np.sum((tau[k + 1] - s) * f)) / (0.5 * dt[k] * tot)
+        return out
 
     def _vertical_profile(self, tn, imp, A, p0_n, v0_n):
         """Velocities (N+1, 3) and heights (N+1,) of an upright full-thrust burn over the nodes (explicit midpoint
@@ -214,12 +250,14 @@ class LandingOptimizer:
         scale: float = 1.0,
         pad_xy=(0.0, 0.0),
         warm: BurnPlan | None = None,
+        disturbance_n=(0.0, 0.0, 0.0),
     ) -> BurnPlan:
         """Plan the rest of the burn from the state ``(p0, v0)`` at ``t_now_s`` (``t_now_s >= t_ignition_s``; for a
         start before ignition, coast to it first with :func:`coast`).
 
         ``axis_n`` is the current thrust direction (body z); ``warm`` the previous plan (its velocities and tilts
-        give the aerodynamic force of this pass)."""
+        give the aerodynamic force of this pass); ``disturbance_n`` an acceleration (m/s², n) the model misses, as
+        the guidance measures it, added over the whole horizon."""
         import cvxpy as cp
 
         m_ = self.model
@@ -228,14 +266,17 @@ class LandingOptimizer:
         t_bo = t_ignition_s + m_.landing_burn_s
         t0 = max(t_now_s, t_ignition_s)
         span = max(t_bo - t0, 1e-3)
-        dt = span / n
-        tn = t0 + dt * np.arange(n + 1)
+        tn = self._grid(t0, span)
+        dt = np.diff(tn)
         tau = tn - t_ignition_s
         imp = m_.landing_impulse(tau, 1.0)
         mass = np.array([m_.mass_cg(float(0.5 * (imp[k] + imp[k + 1])))[0] for k in range(n)])
         _m_end, cg_end = m_.mass_cg(float(imp[-1]))
         A = scale * np.diff(imp) / dt / mass
         A = np.maximum(A, 1e-6)
+        # the thrust is not constant over an interval (the F15 peaks at 0.39 s): its first moment, not dt²/2 times
+        # its mean, moves the position. hold_k = ∫ (t_k+1 - s) T(s) ds / (T_mean,k dt²/2), 1 for a flat curve
+        hold = self._position_hold(tau, dt)
         upright = tn[1:] > t_bo - c.upright_s - 1e-9
         # upright: within 0.5 deg of vertical (an exact a = A e_z would leave the cone without interior)
         zmin = np.where(upright, A * math.cos(math.radians(0.5)), A * math.cos(c.max_tilt_rad))
@@ -252,7 +293,7 @@ class LandingOptimizer:
             zk = float(np.interp(tm, ref_t, ref_z))
             mk, cgk = m_.mass_cg(float(0.5 * (imp[k] + imp[k + 1])))
             f0, kappa, lam = m_.aero_tilt_model(vk, zk, cgk)
-            w0[k] += (f0 + np.array([0.0, 0.0, kappa])) / mk
+            w0[k] += (f0 + np.array([0.0, 0.0, kappa])) / mk + np.asarray(disturbance_n, dtype=float)
             # f_aero = f0 + kappa (1 - a_z / A) e_z - lam a_xy / A
             coef[k] = [-lam / (mk * A[k]), -lam / (mk * A[k]), -kappa / (mk * A[k])]
         P = self.P
@@ -261,25 +302,29 @@ class LandingOptimizer:
         P["invA"].value = 1.0 / A
         P["zmin"].value = zmin
         P["dt"].value = dt
-        P["hdt2"].value = 0.5 * dt * dt
-        P["dw"].value = dt * w0
-        P["dp"].value = 0.5 * dt * dt * w0
-        P["Cv"].value = dt * (1.0 + coef)
-        P["Cp"].value = 0.5 * dt * dt * (1.0 + coef)
-        P["rate"].value = c.max_turn_rate_rad_s * dt
+        P["dw"].value = dt[:, None] * w0
+        P["dp"].value = 0.5 * (dt * dt)[:, None] * w0
+        P["Cv"].value = dt[:, None] * (1.0 + coef)
+        P["Cp"].value = 0.5 * (dt * dt * hold)[:, None] * (1.0 + coef)
+        dt_mid = 0.5 * (dt[1:] + dt[:-1]) if n > 1 else dt
+        P["rate"].value = c.max_turn_rate_rad_s * dt_mid
+        P["tilt_rate"].value = math.sin(c.max_tilt_rad) * c.max_tilt_rate_rad_s * dt_mid
         floor = m_.standing_cg_height(cg_end)
         # a tilted vehicle reaches the ground first with a foot R sin(tilt) lower: keep that clear while the plan
         # may tilt (the last nodes are upright)
         tilt_margin = m_.feet_radius_m * math.sin(c.max_tilt_rad)
         up_node = np.r_[False, upright]
-        P["floor"].value = floor + np.where(up_node, 0.0, tilt_margin)
+        # and a margin for what the plan cannot know (the attitude loop's lag returning upright, gimbal losses)
+        P["floor"].value = floor + c.floor_margin_m + np.where(up_node, 0.0, tilt_margin)
         P["end_floor"].value = floor + c.aim_height_m
         P["pad"].value = np.asarray(pad_xy, dtype=float)
-        P["sqdt"].value = math.sqrt(dt)
-        P["Asq"].value = A * math.sqrt(dt)
+        P["sqdt"].value = np.sqrt(dt)
+        P["Asq"].value = A * np.sqrt(dt)
         t_start = time.perf_counter()
         try:
-            self.problem.solve(solver=cp.CLARABEL, warm_start=False)
+            with warnings.catch_warnings():  # "inaccurate" is reported in the status (and accepted)
+                warnings.simplefilter("ignore", UserWarning)
+                self.problem.solve(solver=cp.CLARABEL, warm_start=False)
             status = self.problem.status
         except cp.error.SolverError:
             status = "solver_error"

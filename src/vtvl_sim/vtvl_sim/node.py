@@ -123,12 +123,13 @@ class SimNode(Node):
             "act", cv.actuators_msg(t_ns, act.gimbal_rad, act.wheel_speed_rad_s, act.wheel_torque_nm, act.thrust_n)
         )
         self._publish("encoder", cv.encoder_msg(t_ns, act.wheel_speed_rad_s))
-        for ev in out.events:
-            self._event(cv.ns_from_s(ev.t_s), ev.name, ev.message, ev.values)
+        for ev in out.events:  # the summary takes the plant's events from the tick output (summary.update)
+            self._event(cv.ns_from_s(ev.t_s), ev.name, ev.message, ev.values, summarize=False)
 
-    def _event(self, t_ns: int, name: str, message: str, values: dict, level: int = 0) -> None:
+    def _event(self, t_ns: int, name: str, message: str, values: dict, level: int = 0, summarize: bool = True) -> None:
         self._publish("events", cv.event_msg(t_ns, name, message, values, level))
-        self.summary.add_event(t_ns * 1e-9, name, message, values)
+        if summarize:
+            self.summary.add_event(t_ns * 1e-9, name, message, values)
         if level:
             self.get_logger().warning(f"{name}: {message}")
 

@@ -229,7 +229,8 @@ class ClosedLoop:
 
             g = self.guidance.step(
                 NavEstimate(t_ns * 1e-9, p, v, q, w, degraded),
-                [(float(s.t_s), np.array([float(x) for x in s.accel_m_s2])) for s in out.imu],
+                # sample times as the graph's node gets them: through an integer-nanosecond stamp
+                [(round(float(s.t_s) * 1e9) * 1e-9, np.array([float(x) for x in s.accel_m_s2])) for s in out.imu],
             )
             self.guidance_outputs.append(g)
             sp = Setpoint("attitude", g.q_nd, g.omega_d_b, landing_ignition_s=g.landing_ignition_s)

@@ -71,6 +71,7 @@ class SilOptions:
     control_overrides: dict[str, Any] = field(default_factory=dict)
     guidance: str = "none"
     guidance_overrides: dict[str, Any] = field(default_factory=dict)
+    plant_overrides: dict[str, Any] = field(default_factory=dict)  # the plant only (GNC keeps the nominal vehicle)
     bag: Path | None = None
     record: bool = True
     run_dir: Path | None = None
@@ -134,8 +135,11 @@ def prepare(opts: SilOptions) -> Prepared:
         load_eng(path)  # a malformed .eng raises EngError naming file and line
         resolved[key] = str(path)
     vehicle = from_flat(VehicleConfig, resolved, source="resolved configuration")
+    plant_vehicle = vehicle
+    if opts.plant_overrides:  # a dispersed plant under a GNC designed on the nominal vehicle (campaign repros)
+        plant_vehicle = from_flat(VehicleConfig, {**resolved, **opts.plant_overrides}, source="--plant-set")
     try:  # checks that need the motors too (e.g. the gimbal pivot below every CG of the flight)
-        Plant.from_config(vehicle, Path("/"), 0)
+        Plant.from_config(plant_vehicle, Path("/"), 0)
     except ValueError as exc:
         raise ConfigError(str(sources[-1]), "", str(exc)) from None
     ol = from_flat(OpenLoopConfig, opts.open_loop, source="--open-loop")
@@ -175,7 +179,7 @@ def prepare(opts: SilOptions) -> Prepared:
         gcfg = from_flat(GuidanceConfig, {"scheme": opts.guidance, **opts.guidance_overrides}, source="--guidance-set")
         guid_flat = {**flatten(gcfg), **{f"vehicle.{k}": v for k, v in flatten(vehicle).items()}}
     params = {
-        "vtvl_sim": flatten(vehicle),
+        "vtvl_sim": flatten(plant_vehicle),
         "run": flatten(run),
         "vtvl_open_loop": flatten(ol),
         "vtvl_nav": flatten(nav),

@@ -1,0 +1,360 @@
+"""The landing campaign (``scripts/mission_campaign.py``): dispersed whole missions, pad to rest, in process.
+
+Every run is an in-process flight (:class:`vtvl_bringup.campaign.runner.ClosedLoop` with guidance: the nav,
+guidance and control cores of the graph in the graph's order) from the pad until the flight ends
+(:mod:`vtvl_common.verdict`). Guidance and control are built on the *nominal* vehicle; only the plant gets the
+dispersed one (:func:`dispersed_overrides`, drawn from ``SeedSequence([seed, 0x1A7D])``, a stream of its own):
+
+* wind: steady speed uniform in [0, ``wind_max_m_s``] from a uniform direction, Dryden turbulence
+  ``turbulence_m_s``;
+* each motor's impulse (``thrust_scale``, the whole curve): normal, σ = ``impulse_sigma``, clipped at 3σ,
+  independently — the landing motor's is unknown to guidance until it burns;
+* landing-motor ignition delay: uniform ±``ignition_delay_s`` about the nominal;
+* dry mass ±``mass_pct`` %, dry CG ±``cg_m``, dry inertias ±``inertia_pct`` % (uniform);
+* gimbal misalignment: normal, ``misalignment_std_rad`` per axis;
+* sensor noise and IMU turn-on biases: the plant's per-seed draw.
+
+A run **succeeds** when the verdict is ``landed`` (first contact below the legs' 1.5 m/s and 10° limits, at rest
+upright on the legs, no re-liftoff). Each failure carries the one-line ``run_sil.py`` command that flies it through
+the graph (``--plant-set`` gives the plant its dispersions while guidance and control keep the nominal vehicle).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from concurrent.futures import as_completed
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vtvl_bringup import paths
+from vtvl_bringup.campaign.nav import make_executor
+from vtvl_common import verdict as vd
+from vtvl_common.params import from_flat, load_params_file
+from vtvl_common.vehicle.config import VehicleConfig
+
+__all__ = [
+    "MissionDispersions",
+    "MissionSpec",
+    "dispersed_overrides",
+    "run_one",
+    "run_mission_campaign",
+    "summarize",
+    "write_outputs",
+    "SCATTER_SWEEP",
+]
+
+_STREAM = 0x1A7D
+#: impulse scatter (σ) of the success-versus-scatter sweep
+SCATTER_SWEEP = (0.0, 0.01, 0.02, 0.03, 0.04, 0.05)
+
+
+@dataclass(frozen=True)
+class MissionDispersions:
+    """The documented scatter of a mission run (module docstring)."""
+
+    wind_max_m_s: float = 3.0
+    turbulence_m_s: float = 0.2
+    impulse_sigma: float = 0.02
+    ignition_delay_s: float = 0.02
+    mass_pct: float = 2.0
+    cg_m: float = 0.005
+    inertia_pct: float = 5.0
+    misalignment_std_rad: float = math.radians(0.1)
+
+
+@dataclass(frozen=True)
+class MissionSpec:
+    """One run (picklable)."""
+
+    seed: int
+    nav: str = "riekf"
+    controller: str = "lqr_d_td"
+    guidance: str = "trajectory"
+    dispersions: MissionDispersions = field(default_factory=MissionDispersions)
+    vehicle_overrides: dict[str, Any] = field(default_factory=dict)  # the nominal vehicle's (the trade)
+    guidance_overrides: dict[str, Any] = field(default_factory=dict)
+
+
+def _nominal(spec: MissionSpec) -> dict[str, Any]:
+    flat = load_params_file(paths.default_vehicle_config(), "vtvl_sim")
+    flat.update(spec.vehicle_overrides)
+    return flat
+
+
+def dispersed_overrides(spec: MissionSpec, nominal: dict[str, Any]) -> dict[str, Any]:
+    """The plant's overrides of one run (module docstring), drawn from the run's own stream."""
+    d = spec.dispersions
+    rng = np.random.default_rng(np.random.SeedSequence([int(spec.seed), _STREAM]))
+    wind = float(rng.uniform(0.0, d.wind_max_m_s))
+    wdir = float(rng.uniform(-math.pi, math.pi))
+    imp = np.clip(rng.normal(0.0, 1.0, size=2), -3.0, 3.0) * d.impulse_sigma
+    u = rng.uniform(-1.0, 1.0, size=5)
+    mis = rng.normal(0.0, d.misalignment_std_rad, size=2)
+    return {
+        "wind.speed_m_s": wind,
+        "wind.from_direction_rad": wdir,
+        "wind.turbulence_intensity_m_s": d.turbulence_m_s if wind > 0.0 else 0.0,
+        "ascent_motor.thrust_scale": float(nominal.get("ascent_motor.thrust_scale", 1.0)) * (1.0 + float(imp[0])),
+        "landing_motor.thrust_scale": float(nominal.get("landing_motor.thrust_scale", 1.0)) * (1.0 + float(imp[1])),
+        "landing_motor.ignition_delay_s": float(nominal["landing_motor.ignition_delay_s"])
+        + float(u[0]) * d.ignition_delay_s,
+        "airframe.dry_mass_kg": float(nominal["airframe.dry_mass_kg"]) * (1.0 + float(u[1]) * d.mass_pct / 100.0),
+        "airframe.dry_cg_from_tail_m": float(nominal["airframe.dry_cg_from_tail_m"]) + float(u[2]) * d.cg_m,
+        "airframe.dry_inertia_transverse_kg_m2": float(nominal["airframe.dry_inertia_transverse_kg_m2"])
+        * (1.0 + float(u[3]) * d.inertia_pct / 100.0),
+        "airframe.dry_inertia_axial_kg_m2": float(nominal["airframe.dry_inertia_axial_kg_m2"])
+        * (1.0 + float(u[4]) * d.inertia_pct / 100.0),
+        "gimbal.misalignment_rad": [float(mis[0]), float(mis[1])],
+    }
+
+
+def repro_command(spec: MissionSpec, overrides: dict[str, Any]) -> str:
+    """The ``run_sil.py`` command that flies this run through the graph."""
+
+    def fmt(v: Any) -> str:  # full precision: the command must fly the same plant, to the bit
+        return (
+            json.dumps(v, separators=(",", ":")) if isinstance(v, list) else repr(v) if isinstance(v, float) else str(v)
+        )
+
+    parts = [f"./scripts/run_sil.py --seed {spec.seed} --nav {spec.nav} --controller {spec.controller}"]
+    parts.append(f"--guidance {spec.guidance}")
+    parts += [f"--set {k}={fmt(v)}" for k, v in spec.vehicle_overrides.items()]
+    parts += [f"--guidance-set {k}={fmt(v)}" for k, v in spec.guidance_overrides.items()]
+    parts += [f"--plant-set {k}={fmt(v)}" for k, v in overrides.items()]
+    return " ".join(parts)
+
+
+def run_one(spec: MissionSpec) -> dict[str, Any]:
+    """Fly one dispersed mission; its landing figures, the dispersions drawn and the guidance's timing."""
+    from vtvl_bringup.campaign.runner import ClosedLoop, run_in_process
+    from vtvl_bringup.launch.nav_tuning import nav_config
+
+    flat = _nominal(spec)
+    nominal_v = from_flat(VehicleConfig, flat, source="mission nominal")
+    disp = dispersed_overrides(spec, flat)
+    plant_v = from_flat(VehicleConfig, {**flat, **disp}, source="mission dispersed")
+    cl = ClosedLoop(
+        nominal_v,
+        spec.nav,
+        spec.controller,
+        nav_cfg=nav_config(nominal_v),
+        config_dir=paths.config_dir(),
+        guidance=spec.guidance,
+        guidance_overrides=spec.guidance_overrides,
+    )
+    res = run_in_process(plant_v, spec.seed, cl, config_dir=paths.config_dir())
+    s = res.summary
+    end = next((e["values"] for e in s["events"] if e["name"] == vd.END_EVENT), {})
+    g = cl.guidance
+    solve_ms = [p["solve_s"] * 1e3 for p in g.plan_log] if g is not None else []
+    return {
+        "seed": spec.seed,
+        "verdict": end.get("verdict", "unknown"),
+        "reason": end.get("reason"),
+        "contact_speed_m_s": end.get("contact_speed_m_s"),
+        "contact_vertical_speed_m_s": end.get("contact_vertical_speed_m_s"),
+        "contact_horizontal_speed_m_s": end.get("contact_horizontal_speed_m_s"),
+        "contact_tilt_deg": math.degrees(end["contact_tilt_rad"]) if "contact_tilt_rad" in end else None,
+        "contact_thrust_n": end.get("contact_thrust_n"),
+        "contact_after_burnout_s": end.get("contact_after_landing_burnout_s"),
+        "relifts": int(end.get("relifts", 0)),
+        "miss_m": end.get("miss_m"),
+        "apogee_m": s.get("apogee_m"),
+        "fired": bool(g is not None and g.fired),
+        "fire_altitude_m": g.fire_log[0]["z_m"] if g is not None and g.fire_log else None,
+        "thrust_scale_estimate": g.thrust.scale if g is not None else None,
+        "phases": [p for _t, p in g.phases.history] if g is not None else [],
+        "solve_ms": solve_ms,
+        "dispersions": disp,
+        "command": repro_command(spec, disp),
+    }
+
+
+def run_mission_campaign(
+    runs: int,
+    nav: str = "riekf",
+    controller: str = "lqr_d_td",
+    guidance: str = "trajectory",
+    dispersions: MissionDispersions | None = None,
+    vehicle_overrides: dict[str, Any] | None = None,
+    guidance_overrides: dict[str, Any] | None = None,
+    sweep: Sequence[float] = (),
+    sweep_runs: int = 0,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    first_seed: int = 0,
+) -> dict[str, Any]:
+    """``runs`` dispersed missions (seeds ``first_seed ...``) and, for each impulse scatter of ``sweep``,
+    ``sweep_runs`` more; ``{"runs": [...], "sweep": {sigma: [...]}, "config": {...}}``, sorted by seed."""
+    disp = dispersions or MissionDispersions()
+    common = dict(
+        nav=nav,
+        controller=controller,
+        guidance=guidance,
+        vehicle_overrides=dict(vehicle_overrides or {}),
+        guidance_overrides=dict(guidance_overrides or {}),
+    )
+    specs = [MissionSpec(first_seed + s, dispersions=disp, **common) for s in range(runs)]
+    sweep_specs = [
+        (sig, MissionSpec(100_000 + s, dispersions=replace(disp, impulse_sigma=sig), **common))
+        for sig in sweep
+        for s in range(sweep_runs)
+    ]
+    executor, close = make_executor(workers, scheduler)
+    main, swept = [], {float(sig): [] for sig in sweep}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(specs) + len(sweep_specs), unit="flight", desc=f"missions ({nav}, {guidance})")
+    try:
+        futs = {executor.submit(run_one, sp): None for sp in specs}
+        futs.update({executor.submit(run_one, sp): sig for sig, sp in sweep_specs})
+        for f in as_completed(futs):
+            sig = futs[f]
+            (main if sig is None else swept[float(sig)]).append(f.result())
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+        close()
+    main.sort(key=lambda r: r["seed"])
+    for v in swept.values():
+        v.sort(key=lambda r: r["seed"])
+    return {
+        "runs": main,
+        "sweep": {str(k): v for k, v in swept.items()},
+        "config": {"runs": runs, "dispersions": asdict(disp), "sweep_runs": sweep_runs, **common},
+    }
+
+
+def _pct(x: list[float], q: float) -> float | None:
+    return float(np.percentile(x, q)) if x else None
+
+
+def summarize(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """The issue's ``summary.json`` keys over a set of runs."""
+    landed = [r for r in runs if r["verdict"] == vd.LANDED]
+    speeds = [r["contact_speed_m_s"] for r in runs if r["contact_speed_m_s"] is not None]
+    tilts = [r["contact_tilt_deg"] for r in runs if r["contact_tilt_deg"] is not None]
+    miss = [r["miss_m"] for r in runs if r["miss_m"] is not None]
+    early = [r for r in runs if r["contact_after_burnout_s"] is not None and r["contact_after_burnout_s"] < 0.0]
+    solve = [x for r in runs for x in r.get("solve_ms", [])]
+    return {
+        "runs": len(runs),
+        "landed": len(landed),
+        "success_rate": len(landed) / len(runs) if runs else 0.0,
+        "contact_speed_p50_m_s": _pct(speeds, 50),
+        "contact_speed_p95_m_s": _pct(speeds, 95),
+        "contact_tilt_p95_deg": _pct(tilts, 95),
+        "miss_p50_m": _pct(miss, 50),
+        "miss_p95_m": _pct(miss, 95),
+        "touchdown_before_burnout": len(early),
+        "verdicts": {v: sum(r["verdict"] == v for r in runs) for v in vd.VERDICTS},
+        "solve_ms_p50": _pct(solve, 50),
+        "solve_ms_p99": _pct(solve, 99),
+        "solve_ms_max": float(max(solve)) if solve else None,
+    }
+
+
+def write_outputs(result: dict[str, Any], out_dir: str | Path, plots: bool = True) -> dict[str, Path]:
+    """``summary.json`` (the issue's keys, plus the sweep), ``runs.json``, ``failures.md`` and plots."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    summ = summarize(result["runs"])
+    summ["sweep"] = {sig: summarize(rs) for sig, rs in result["sweep"].items()}
+    summ["config"] = result["config"]
+    files = {"summary": out / "summary.json", "runs": out / "runs.json", "failures": out / "failures.md"}
+    files["summary"].write_text(json.dumps(summ, indent=2))
+    # per-run solve times are summarised above; runs.json keeps everything else
+    slim = {
+        **result,
+        "runs": [{k: v for k, v in r.items() if k != "solve_ms"} for r in result["runs"]],
+        "sweep": {
+            k: [{kk: vv for kk, vv in r.items() if kk != "solve_ms"} for r in v] for k, v in result["sweep"].items()
+        },
+    }
+    files["runs"].write_text(json.dumps(slim, indent=1))
+    lines = ["# Failed landings", "", "| seed | verdict | contact m/s | tilt ° | after burnout s | relifts | miss m |"]
+    lines.append("|---|---|---|---|---|---|---|")
+    fails = [r for r in result["runs"] if r["verdict"] != vd.LANDED]
+
+    def f(x: Any, fmt: str) -> str:
+        return "–" if x is None else format(x, fmt)
+
+    for r in fails:
+        lines.append(
+            f"| {r['seed']} | {r['verdict']} | {f(r['contact_speed_m_s'], '.2f')} | {f(r['contact_tilt_deg'], '.1f')} "
+            f"| {f(r['contact_after_burnout_s'], '.3f')} | {r['relifts']} | {f(r['miss_m'], '.1f')} |"
+        )
+    lines.append("")
+    for r in fails:
+        d = r["dispersions"]
+        lines += [
+            f"**seed {r['seed']}** ({r['verdict']}): wind {d['wind.speed_m_s']:.2f} m/s, impulses "
+            f"{d['ascent_motor.thrust_scale']:.4f} / {d['landing_motor.thrust_scale']:.4f}, ignition delay "
+            f"{d['landing_motor.ignition_delay_s'] * 1e3:.1f} ms, dry mass {d['airframe.dry_mass_kg']:.4f} kg",
+            "",
+            f"    {r['command']}",
+            "",
+        ]
+    files["failures"].write_text("\n".join(lines))
+    if plots:
+        files.update(_plots(result, summ, out))
+    return files
+
+
+def _plots(result: dict[str, Any], summ: dict[str, Any], out: Path) -> dict[str, Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = result["runs"]
+    files: dict[str, Path] = {}
+    fig, axs = plt.subplots(1, 3, figsize=(14, 4))
+    sp = [r["contact_speed_m_s"] for r in runs if r["contact_speed_m_s"] is not None]
+    axs[0].hist(sp, bins=30, color="tab:blue")
+    axs[0].axvline(1.5, color="r", ls="--", label="legs' limit 1.5 m/s")
+    axs[0].set(xlabel="first-contact speed, m/s", ylabel="runs", title="contact speed")
+    axs[0].legend()
+    mi = [r["miss_m"] for r in runs if r["miss_m"] is not None]
+    axs[1].hist(mi, bins=30, color="tab:green")
+    axs[1].set(xlabel="miss distance, m", title="distance from the pad at rest")
+    colors = {v: c for v, c in zip(vd.VERDICTS, ("tab:green", "tab:orange", "tab:purple", "tab:red", "k", "grey"))}
+    for r in runs:
+        d = r["dispersions"]
+        axs[2].scatter(
+            d["landing_motor.thrust_scale"],
+            r["contact_after_burnout_s"] or 0.0,
+            c=colors.get(r["verdict"], "grey"),
+            s=14,
+        )
+    for v, c in colors.items():
+        axs[2].scatter([], [], c=c, label=v)
+    axs[2].axhline(0.0, color="k", lw=0.5)
+    axs[2].set(xlabel="landing motor impulse scale", ylabel="contact after burnout, s", title="verdict by motor")
+    axs[2].legend(fontsize=7)
+    fig.tight_layout()
+    files["distributions"] = out / "distributions.png"
+    fig.savefig(files["distributions"], dpi=110)
+    plt.close(fig)
+    if summ.get("sweep"):
+        fig, ax = plt.subplots(figsize=(6, 4))
+        sig = sorted(float(k) for k in summ["sweep"])
+        rate = [summ["sweep"][str(s)]["success_rate"] * 100 for s in sig]
+        ax.plot([s * 100 for s in sig], rate, "o-")
+        ax.set(xlabel="impulse scatter σ, %", ylabel="landed, %", title="success against motor scatter", ylim=(0, 105))
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        files["scatter_sweep"] = out / "scatter_sweep.png"
+        fig.savefig(files["scatter_sweep"], dpi=110)
+        plt.close(fig)
+    return files

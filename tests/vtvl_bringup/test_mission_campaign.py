@@ -1,0 +1,79 @@
+"""The landing campaign: dispersions from the run's own stream, the summary's keys, failures reproducible through
+run_sil's --plant-set (the plant dispersed, guidance and control on the nominal vehicle)."""
+
+from __future__ import annotations
+
+import json
+import shlex
+
+import pytest
+
+from vtvl_bringup.campaign import mission as M
+from vtvl_bringup.launch import sil
+
+SUMMARY_KEYS = {
+    "runs",
+    "landed",
+    "success_rate",
+    "contact_speed_p50_m_s",
+    "contact_speed_p95_m_s",
+    "contact_tilt_p95_deg",
+    "miss_p50_m",
+    "miss_p95_m",
+    "touchdown_before_burnout",
+}
+
+
+def test_dispersions_are_the_runs_own_and_within_their_bounds():
+    spec = M.MissionSpec(7)
+    flat = M._nominal(spec)
+    a, b = M.dispersed_overrides(spec, flat), M.dispersed_overrides(M.MissionSpec(7), flat)
+    assert a == b
+    assert a != M.dispersed_overrides(M.MissionSpec(8), flat)
+    d = spec.dispersions
+    for seed in range(200):
+        o = M.dispersed_overrides(M.MissionSpec(seed), flat)
+        assert 0.0 <= o["wind.speed_m_s"] <= d.wind_max_m_s
+        assert abs(o["landing_motor.thrust_scale"] - 1.0) <= 3 * d.impulse_sigma + 1e-12
+        assert abs(o["landing_motor.ignition_delay_s"] - flat["landing_motor.ignition_delay_s"]) <= d.ignition_delay_s
+
+
+def test_repro_command_gives_the_plant_its_dispersions_and_keeps_the_nominal_gnc():
+    spec = M.MissionSpec(3, vehicle_overrides={"airframe.dry_mass_kg": 0.92})
+    disp = M.dispersed_overrides(spec, M._nominal(spec))
+    cmd = shlex.split(M.repro_command(spec, disp))
+    assert cmd[0] == "./scripts/run_sil.py"
+    plant = dict(cmd[i + 1].split("=", 1) for i, c in enumerate(cmd) if c == "--plant-set")
+    nominal = dict(cmd[i + 1].split("=", 1) for i, c in enumerate(cmd) if c == "--set")
+    opts = sil.SilOptions(
+        seed=3,
+        controller="lqr_d_td",
+        nav="riekf",
+        guidance="trajectory",
+        overrides={k: json.loads(v) for k, v in nominal.items()},
+        plant_overrides={k: json.loads(v) for k, v in plant.items()},
+    )
+    prep = sil.prepare(opts)
+    assert prep.params["vtvl_sim"]["landing_motor.thrust_scale"] == disp["landing_motor.thrust_scale"]  # exact
+    assert prep.params["vtvl_guidance"]["vehicle.landing_motor.thrust_scale"] == 1.0
+    assert prep.params["vtvl_control"]["vehicle.airframe.dry_mass_kg"] == 0.92
+    assert prep.params["vtvl_sim"]["airframe.dry_mass_kg"] == disp["airframe.dry_mass_kg"]
+
+
+@pytest.mark.slow
+def test_two_runs_summary_and_outputs(tmp_path):
+    res = M.run_mission_campaign(
+        2, nav="truth", vehicle_overrides={"airframe.dry_mass_kg": 0.92}, workers=1, progress=False
+    )
+    assert [r["seed"] for r in res["runs"]] == [0, 1]
+    files = M.write_outputs(res, tmp_path, plots=True)
+    s = json.loads(files["summary"].read_text())
+    assert SUMMARY_KEYS <= set(s)
+    assert s["runs"] == 2 and 0 <= s["landed"] <= 2
+    assert sum(s["verdicts"].values()) == 2
+    assert files["distributions"].is_file()
+    fails = files["failures"].read_text()
+    for r in res["runs"]:
+        assert r["fired"] and r["phases"][:3] == ["PAD", "ASCENT", "COAST"]
+        if r["verdict"] != "landed":
+            assert r["command"] in fails
