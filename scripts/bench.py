@@ -60,10 +60,14 @@ def main() -> int:
         )
     for scheme in ("trajectory", "ignition"):
         g = bench.guidance_bench(scheme)
+        solves = (
+            f"{g['p50_ms']:6.2f} / {g['p99_ms']:6.2f} / {g['max_ms']:6.2f} ms per replan (p50/p99/max, "
+            f"{g['replans']} replans)   [p99 <= 20 ms]"
+            if g["replans"]
+            else "no replans (the gamma table, then a vertical burn)"
+        )
         print(
-            f"guidance {scheme:10s}: {g['p50_ms']:6.2f} / {g['p99_ms']:6.2f} / {g['max_ms']:6.2f} ms per replan "
-            f"(p50/p99/max, {g['replans']} replans)   [p99 <= 20 ms]; mission with riekf in-process "
-            f"{g['rtf']:5.1f}x real time ({g['verdict']})"
+            f"guidance {scheme:10s}: {solves}; mission with riekf in-process {g['rtf']:5.1f}x real time ({g['verdict']})"
         )
     if a.plant_only:
         return 0

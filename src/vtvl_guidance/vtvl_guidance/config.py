@@ -84,7 +84,7 @@ class TrajectorySection:
         0.02, "-", 0.0, 0.2, "std of the landing motor's impulse (for the expected cost of a fire instant)"
     )
     ignition_delay_scatter_s: float = spec(
-        0.02, "s", 0.0, 0.5, "half-range of the landing motor's ignition delay about nominal (expected cost)"
+        0.0, "s", 0.0, 0.5, "half-range of the landing motor's ignition delay about nominal (expected cost; 0: off)"
     )
 
     def to_trajectory_config(self) -> TrajectoryConfig:
