@@ -67,7 +67,7 @@ def main() -> int:
             else "no replans (the gamma table, then a vertical burn)"
         )
         print(
-            f"guidance {scheme:10s}: {solves}; mission with riekf in-process {g['rtf']:5.1f}x real time ({g['verdict']})"
+            f"guidance {scheme:10s}: {solves}; mission with riekf in-process {g['rtf']:5.1f}x ({g['verdict']})"
         )
     if a.plant_only:
         return 0
