@@ -66,9 +66,7 @@ def main() -> int:
             if g["replans"]
             else "no replans (the gamma table, then a vertical burn)"
         )
-        print(
-            f"guidance {scheme:10s}: {solves}; mission with riekf in-process {g['rtf']:5.1f}x ({g['verdict']})"
-        )
+        print(f"guidance {scheme:10s}: {solves}; mission with riekf in-process {g['rtf']:5.1f}x ({g['verdict']})")
     if a.plant_only:
         return 0
     for label, ctrl, rec, nav in (
