@@ -92,6 +92,22 @@ class ControlLoop:
         self._v_int = np.zeros(2)
         self._was_powered = False
 
+    def warm_up(self) -> None:
+        """Run the law once on the pad and once under thrust (numba compiles on first call, a solver sets up its
+        workspace), then forget it all: the node does this before it publishes, so the sim's start waits for
+        it instead of the first lockstep tick."""
+        up = np.array([1.0, 0.0, 0.0, 0.0])
+        z3 = np.zeros(3)
+        for t in (0.0, self.t_ign_ascent + 0.5):
+            self.step(NavInput(t, np.array([0.0, 0.0, 1.0]), z3.copy(), up.copy(), z3.copy()), DEFAULT_SETPOINT)
+        self.law.reset()
+        if self.fallback is not None:
+            self.fallback.reset()
+        self.counters.clear()
+        self.compute_s.clear()
+        self._v_int = np.zeros(2)
+        self._was_powered = False
+
     def context(self, nav: NavInput, sp: Setpoint) -> Context:
         """The vehicle at this tick (see the module docstring)."""
         t = nav.t_s

@@ -53,6 +53,7 @@ class ControlNode(Node):
             self.loop = make_loop(self.cfg.controller, design, self.cfg)
         except ValueError as exc:
             raise ConfigError("ROS parameters", "controller", str(exc)) from None
+        self.loop.warm_up()  # before the publishers exist: the sim's start waits for them, not the first tick
         q = LOCKSTEP_QOS
         self.cmd_pub = self.create_publisher(Vector3Stamped, "/control/cmd", q)
         self.status_pub = self.create_publisher(DiagnosticArray, "/control/status", q)
