@@ -1,11 +1,17 @@
 #!/usr/bin/env python3
 """Fly the VTVL rocket through the ROS 2 node graph: sim, controller and recorder as separate processes.
 
-    scripts/run_sil.py                           # default flight, recorded to runs/<date>-seed0/bag
-    scripts/run_sil.py --seed 3 --wind-speed 4 --summary-json out.json
+    scripts/run_sil.py                           # the mission: pad -> ascent -> coast -> landing burn -> rest,
+                                                 # lqr_d_td on the RIEKF with trajectory guidance, recorded
+    scripts/run_sil.py --guidance ignition       # the same with the 5.1 optimal-ignition scheme
+    scripts/run_sil.py --seed 3 --wind-speed 2 --summary-json out.json
+    scripts/run_sil.py --controller none         # no GNC: the ballistic flight of the airframe (nav, guidance off)
     scripts/run_sil.py --controller open_loop --open-loop fire_landing_at_s=8.0
-    scripts/run_sil.py --controller lqr_d_td --nav riekf     # the delay-approximating LQR on the RIEKF
-    scripts/run_sil.py --config my_vehicle.yaml --set airframe.dry_mass_kg=0.6
+    scripts/run_sil.py --guidance none           # the controller holding upright, no landing burn
+    scripts/run_sil.py --config my_vehicle.yaml --set airframe.dry_mass_kg=0.8
+
+Defaults: --controller lqr_d_td (the best law of the control comparison), --nav riekf and --guidance trajectory
+when the controller is a feedback law; with --controller none or open_loop, --nav and --guidance default to none.
 
 Exit status: 0 completed flight, 1 failed run (a node died, wall-clock timeout), 2 bad configuration,
 3 graph did not connect, 4 aborted by a fault, 130/143 interrupted (SIGINT/SIGTERM).
@@ -25,7 +31,6 @@ _venv.ensure()
 
 from vtvl_bringup.launch import sil  # noqa: E402
 from vtvl_common.params import key_value  # noqa: E402
-
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -57,10 +62,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument(
         "--controller",
-        default="none",
+        default=sil.DEFAULT_CONTROLLER,
         metavar="NAME",
         help="none (zero command), open_loop (a command profile node), a control law (--list-controllers) "
-        "or package.module:Class (your ControlLaw); feedback laws need --nav",
+        f"or package.module:Class (your ControlLaw); feedback laws need --nav; default {sil.DEFAULT_CONTROLLER}",
     )
     ap.add_argument("--list-controllers", action="store_true", help="print the controller names, one per line")
     ap.add_argument(
@@ -73,9 +78,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument(
         "--nav",
-        default="none",
+        default=None,
         choices=sil.NAVS,
-        help="navigation node: none, truth (pass-through of /truth/odom), riekf (paper 6.4), ekf (6.3)",
+        help="navigation node: none, truth (pass-through of /truth/odom), riekf (paper 6.4), ekf (6.3); default riekf "
+        "with a feedback law, else none",
     )
     ap.add_argument(
         "--nav-set",
@@ -87,11 +93,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument(
         "--guidance",
-        default="none",
+        default=None,
         choices=sil.GUIDANCE,
         help="guidance node: none (upright setpoint, no landing burn), trajectory (paper 5.2: landing trajectory "
         "optimisation, the fire instant included), ignition (5.1: optimal ignition time, vertical burn); needs "
-        "a --controller law",
+        "a --controller law; default trajectory with a feedback law, else none",
     )
     ap.add_argument(
         "--guidance-set",
@@ -129,6 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--plot", action="store_true", help="write PNG plots of the bag into <run dir>/plots")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     a = ap.parse_args(argv)
+    a.nav, a.guidance = sil.resolve_defaults(a.controller, a.nav, a.guidance)
     if a.list_controllers:
         print("\n".join(sil.CONTROLLERS))
         return 0

@@ -77,3 +77,18 @@ def test_two_runs_summary_and_outputs(tmp_path):
         assert r["fired"] and r["phases"][:3] == ["PAD", "ASCENT", "COAST"]
         if r["verdict"] != "landed":
             assert r["command"] in fails
+
+
+def test_the_default_run_flies_the_mission():
+    """run_sil.py with no options: the best controller on the RIEKF with trajectory guidance; a run without a
+    feedback law has no use for navigation or guidance; what is given explicitly is kept."""
+    assert sil.DEFAULT_CONTROLLER in sil.CONTROLLERS
+    assert sil.resolve_defaults(sil.DEFAULT_CONTROLLER, None, None) == ("riekf", "trajectory")
+    assert sil.resolve_defaults("none", None, None) == ("none", "none")
+    assert sil.resolve_defaults("open_loop", None, None) == ("none", "none")
+    assert sil.resolve_defaults("pid_d_td", "truth", None) == ("truth", "trajectory")
+    assert sil.resolve_defaults("lqr_d_td", None, "ignition") == ("riekf", "ignition")
+    assert sil.resolve_defaults("lqr_d_td", "ekf", "none") == ("ekf", "none")
+    # the options resolve to a graph the launcher accepts
+    prep = sil.prepare(sil.SilOptions(controller=sil.DEFAULT_CONTROLLER, nav="riekf", guidance="trajectory"))
+    assert prep.params["vtvl_guidance"]["scheme"] == "trajectory"

@@ -112,3 +112,28 @@ def test_missing_topics_give_empty_plots(tmp_path, msgs):
         w.write("/clock", 0, msgs.clock(0))
     out = P.plot_bag(tmp_path / "c", tmp_path / "p")
     assert set(out) == NAMES
+
+
+def test_guidance_phases_shaded_on_the_altitude_plot(tmp_path, msgs):
+    # /guidance/status: one message per tick, message = the phase; the spans run from a phase's first tick to the
+    # next phase's first tick
+    plan = [(0.0, "PAD"), (0.02, "PAD"), (0.04, "ASCENT"), (0.06, "ASCENT"), (0.08, "COAST"), (0.10, "COAST")]
+    with B.BagWriter(tmp_path / "g") as w:
+        w.add_topic("/guidance/status", "diagnostic_msgs/msg/DiagnosticArray")
+        for t, ph in plan:
+            t_ns = round(t * 1e9)
+            w.write("/guidance/status", t_ns, msgs.events(t_ns, "guidance/trajectory", ph, {"cost": "1"}))
+    spans = B.phase_spans(tmp_path / "g")
+    assert [(round(a, 3), round(b, 3), p) for a, b, p in spans] == [
+        (0.0, 0.04, "PAD"),
+        (0.04, 0.08, "ASCENT"),
+        (0.08, 0.10, "COAST"),
+    ]
+    f = P.load_flight(tmp_path / "g")
+    assert f.phases == spans
+    fig = P.figures(f)["altitude"]
+    try:
+        shaded = sorted(p.get_gid() for p in fig.axes[0].patches if (p.get_gid() or "").startswith("phase:"))
+        assert shaded == ["phase:ASCENT", "phase:COAST", "phase:PAD"]
+    finally:
+        plt.close("all")

@@ -26,9 +26,14 @@ def design() -> VehicleDesign:
     return VehicleDesign(v, *_motors(v))
 
 
-@pytest.mark.parametrize("name", ["pid_d_td", "pid_c_td", "mpc_d_td", "nmpc"])
-def test_family_brings_a_tilted_vehicle_upright_in_the_plant(name):
-    tilts, loop = _fly_tilted(name, 6.0, (0.6, 0.8, 0.0))
+@pytest.mark.parametrize(
+    ("name", "seconds"),
+    # the PIDs' integral leaves a slow tail on the ballasted vehicle (a ~3 s swing back to 1.7 deg after 0.2 deg at
+    # 0.8 s; on the 0.55 kg airframe they were upright within 2 s): their horizon covers it
+    [("pid_d_td", 3.5), ("pid_c_td", 3.5), ("mpc_d_td", 2.0), ("nmpc", 2.0)],
+)
+def test_family_brings_a_tilted_vehicle_upright_in_the_plant(name, seconds):
+    tilts, loop = _fly_tilted(name, 6.0, (0.6, 0.8, 0.0), seconds=seconds)
     assert tilts[-1] < 1.0, tilts[-10:]
     assert tilts.max() < 10.0
     assert loop.counters.get("fallback", 0) == 0

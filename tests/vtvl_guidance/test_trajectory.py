@@ -130,3 +130,17 @@ def test_tight_mean_is_flown_as_a_plain_tilt():
     u, u_dot, tilt, rho = r.direction(a, 14.0, 0.02, np.array([0.0, 0.0, 1.0]))
     np.testing.assert_allclose(u, a / 14.0, atol=1e-12)
     assert tilt == pytest.approx(0.2) and rho == 1.0 and np.all(u_dot == 0.0)
+
+
+def test_coning_tilt_grows_at_the_slew_rate_and_returns_at_once():
+    """Into the cone the commanded tilt grows at the slew rate; from a tumbling start (the body far more tilted than
+    the cone) it is the cone's tilt on the first tick, not a slow slew down from the body's tilt."""
+    A, target, rate, dt = 14.0, math.radians(20.0), 1.0, 0.02
+    a = A * np.array([0.0, 0.0, math.cos(target)])  # rho = 0: pure coning at 20 deg
+    r = ConingRealiser(2.0, tilt_rate_rad_s=rate)
+    tilts = [r.direction(a, A, dt, np.array([0.0, 0.0, 1.0]))[2] for _ in range(5)]
+    np.testing.assert_allclose(tilts, [rate * dt * (k + 1) for k in range(5)], rtol=1e-12)
+    r = ConingRealiser(2.0, tilt_rate_rad_s=rate)
+    th0 = math.radians(60.0)
+    _u, _ud, tilt, _rho = r.direction(a, A, dt, np.array([math.sin(th0), 0.0, math.cos(th0)]))
+    assert tilt == pytest.approx(target, abs=1e-12)

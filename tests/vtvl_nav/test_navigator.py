@@ -263,7 +263,10 @@ def test_nees_is_consistent_over_monte_carlo_flights():
 
 def test_gnss_fixes_with_latency_bound_the_horizontal_errors():
     v = VehicleConfig()
-    v = replace(v, gnss=replace(v.gnss, enabled=True))
+    # the airframe without its landing ballast (docs/vehicle.md): a 116 m flight, long enough for the unaided
+    # horizontal drift to grow well above the fix noise (the ballasted vehicle's 9 s hop drifts 0.1 m/s)
+    a = replace(v.airframe, dry_mass_kg=0.55, dry_inertia_transverse_kg_m2=0.021, dry_inertia_axial_kg_m2=4.87e-4)
+    v = replace(v, airframe=a, gnss=replace(v.gnss, enabled=True))
     fl = fly(0, v)
     res = {}
     for enabled in (True, False):

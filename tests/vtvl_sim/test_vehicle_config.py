@@ -278,32 +278,31 @@ def test_fall_closed_forms_against_solve_ivp(cda):
 
 
 def test_reference_vehicle_lifts_off_cleanly(cfg, f15):
+    # the ballasted vehicle (docs/vehicle.md, "Landing trade") is slow off the pad, but clean
     m0 = cfg.airframe.dry_mass_kg + 2 * f15.loaded_mass_kg
     a = sizing.ascent(cfg.airframe.dry_mass_kg + f15.loaded_mass_kg, f15)
     assert a.liftoff_mass_kg == pytest.approx(m0)
-    assert a.liftoff_time_s < 0.16  # inside the initial ramp, before 10 % of the impulse
-    assert f15.impulse(a.liftoff_time_s) < 0.1 * f15.total_impulse_ns
-    assert f15.average_thrust_n / (m0 * G) > 1.9
-    # thrust stays above weight from liftoff to the final tail-off, and above 1.7 x weight after the ramp
+    assert a.liftoff_time_s < 0.20  # inside the initial ramp, before 2 % of the impulse
+    assert f15.impulse(a.liftoff_time_s) < 0.02 * f15.total_impulse_ns
+    assert f15.average_thrust_n / (m0 * G) > 1.3
+    # thrust stays above weight from liftoff to the final tail-off, and above 1.2 x weight after the ramp
     ts = np.linspace(a.liftoff_time_s + 1e-3, 3.35, 500)
     w = (cfg.airframe.dry_mass_kg + f15.loaded_mass_kg + f15.mass_kg(ts)) * G
     assert np.all(f15.thrust(ts) > w)
     late = ts > 0.3
-    assert np.all(f15.thrust(ts[late]) > 1.7 * w[late])
+    assert np.all(f15.thrust(ts[late]) > 1.2 * w[late])
 
 
-def test_reference_vehicle_landing_feasible_with_surplus(cfg, f15, aero):
+def test_reference_vehicle_landing_burn_about_cancels_the_fall(cfg, f15, aero):
+    # the landing trade: the ballast makes the landing burn about cancel the fall from the 1-D apogee (a small
+    # surplus with drag, a shortfall in vacuum); the 3-D flight's tilted climb and coast tumble lower the apogee
+    # and add the surplus the coning sheds
     d = cfg.landing_motor.ignition_delay_s
     vac = sizing.feasibility(cfg.airframe.dry_mass_kg, f15, f15, d)
-    assert vac.feasible and vac.apogee_margin_m > 20.0 and vac.delta_v_surplus_m_s > 4.0
-    assert 0.0 < math.degrees(vac.tilt_rad) < 25.0
+    assert not vac.feasible and -1.5 < vac.delta_v_surplus_m_s < 0.0
     drag = sizing.feasibility(cfg.airframe.dry_mass_kg, f15, f15, d, aero, aero)
-    assert drag.feasible and drag.delta_v_surplus_m_s > 10.0 and math.degrees(drag.tilt_rad) < 36.0
-    # with the plant's aero the vertical burn's ignition speed is above the tail-first terminal speed: no
-    # apogee is too high (the required apogee is unbounded)
-    m_l = drag.landing_mass_kg
-    assert aero.force_n(-drag.vertical.ignition_speed_m_s, 0.0) > m_l * G
-    assert drag.required_apogee_m == math.inf
+    assert drag.feasible and 0.0 < drag.delta_v_surplus_m_s < 1.0 and math.degrees(drag.tilt_rad) < 10.0
+    assert 0.0 < drag.apogee_margin_m < 5.0 and 30.0 < drag.ascent.apogee_m < 40.0
     # the constant-tilt solution really lands: a forward burn with k from the actual fall speed ends at rest
     other = cfg.airframe.dry_mass_kg + f15.casing_mass_kg
     v_ign = sizing.fall_speed_at(drag.landing_mass_kg, drag.ascent.apogee_m, drag.ignition_height_m, aero)
@@ -311,11 +310,6 @@ def test_reference_vehicle_landing_feasible_with_surplus(cfg, f15, aero):
     r = sizing.landing_burn(other, f15, -v_ign, aero, k=drag.up_fraction, h0_m=drag.ignition_height_m)
     assert r.final_velocity_m_s == pytest.approx(0.0, abs=1e-5)
     assert drag.ignition_height_m + r.height_change_m == pytest.approx(0.0, abs=1e-4)
-    # the fire command precedes ignition by the delay on the free fall (vacuum: closed form)
-    v_i, h_i = vac.ignition_speed_m_s, vac.ignition_height_m
-    assert vac.command_speed_m_s == pytest.approx(v_i - G * d, rel=1e-9)
-    assert vac.command_height_m == pytest.approx(h_i + v_i * d - 0.5 * G * d * d, rel=1e-9)
-    assert vac.command_height_m < vac.ascent.apogee_m
     # with drag: falling on from the command state for the delay reaches the ignition state
     m = drag.landing_mass_kg
     sol = solve_ivp(
@@ -327,6 +321,7 @@ def test_reference_vehicle_landing_feasible_with_surplus(cfg, f15, aero):
     )
     assert sol.y[0, -1] == pytest.approx(drag.ignition_height_m, abs=1e-6)
     assert -sol.y[1, -1] == pytest.approx(drag.ignition_speed_m_s, abs=1e-6)
+    assert drag.command_height_m < drag.ascent.apogee_m
 
 
 def _scaled(motor, s):
@@ -334,14 +329,21 @@ def _scaled(motor, s):
     return dataclasses.replace(motor, thrust_n=f, cum_impulse_ns=cumulative_impulse(motor.time_s, f))
 
 
-def test_reference_vehicle_tolerates_motor_dispersion_with_drag(cfg, f15, aero):
-    hot, weak = _scaled(f15, 1.10), _scaled(f15, 0.90)
-    f = sizing.feasibility(cfg.airframe.dry_mass_kg, hot, weak, 0.1, aero, aero)
-    assert f.feasible and f.delta_v_surplus_m_s > 2.5
-    assert sizing.scaled_motor(f15, 1.1).total_impulse_ns == pytest.approx(hot.total_impulse_ns, rel=1e-12)
-    # and the documented limitation: without drag a 5 % hot / 5 % weak pair is a shortfall
-    g = sizing.feasibility(cfg.airframe.dry_mass_kg, _scaled(f15, 1.05), _scaled(f15, 0.95), 0.1)
-    assert not g.feasible and g.delta_v_surplus_m_s < 0.0
+def test_reference_vehicle_motor_dispersion_is_the_limit(cfg, f15, aero):
+    # the documented limitation of the trade: in 1-D a 2 % weak landing motor is a shortfall even with drag, a
+    # 2 % strong one a surplus to shed by coning (docs/vehicle.md); the fire instant must hedge between them
+    d = cfg.landing_motor.ignition_delay_s
+    md = cfg.airframe.dry_mass_kg
+    weak = sizing.feasibility(md, f15, _scaled(f15, 0.98), d, aero, aero)
+    assert not weak.feasible and weak.delta_v_surplus_m_s < 0.0
+    strong = sizing.feasibility(md, f15, _scaled(f15, 1.02), d, aero, aero)
+    assert strong.feasible and 1.0 < strong.delta_v_surplus_m_s < 2.0 and math.degrees(strong.tilt_rad) < 20.0
+    assert sizing.scaled_motor(f15, 1.1).total_impulse_ns == pytest.approx(
+        _scaled(f15, 1.1).total_impulse_ns, rel=1e-12
+    )
+    # the unballasted vehicle of the first sizing (0.55 kg) tolerated a +/-10 % pair with drag
+    hot, low = _scaled(f15, 1.10), _scaled(f15, 0.90)
+    assert sizing.feasibility(0.55, hot, low, d, aero, aero).feasible
 
 
 def test_heavier_vehicle_has_less_surplus(f15):
@@ -357,7 +359,9 @@ def test_aero_drag_is_the_plants_axial_force(cfg, aero):
     from vtvl_common.vehicle.aero import AP_L_TOTAL, aero_forces_moments, axial_force_coefficient
 
     atm = cfg.atmosphere
-    assert aero.base_altitude_m == pytest.approx(atm.pad_altitude_m + 0.2028, abs=1e-4)  # CG on the pad
+    assert aero.base_altitude_m == pytest.approx(
+        atm.pad_altitude_m + 0.2200, abs=1e-4
+    )  # CG on the pad (docs/vehicle.md)
     for v, h in [(30.0, 0.0), (12.0, 80.0), (-25.0, 60.0), (-45.0, 5.0)]:
         alt = aero.base_altitude_m + h  # pad altitude + CG on the pad + height
         _t, _p, rho, a_snd, mu = isa(alt, atm.sea_level_pressure_pa, atm.sea_level_temperature_k)
@@ -462,7 +466,7 @@ def test_sizing_matches_6dof_plant_in_vertical_flight(cfg, f15, aero, aero_on):
     assert events["liftoff"].t_s - hold == pytest.approx(a.liftoff_time_s, abs=1e-7)
     mp = massprops_params(c.airframe, f15, c.ascent_motor.aft_end_from_tail_m, f15, c.landing_motor.aft_end_from_tail_m)
     cg_lo = mass_properties(f15.impulse(a.liftoff_time_s), 0.0, mp)[1]
-    assert cg_lo - mass_properties(0.0, 0.0, mp)[1] == pytest.approx(1.2e-4, rel=0.2)  # the on-pad CG climb
+    assert cg_lo - mass_properties(0.0, 0.0, mp)[1] == pytest.approx(1.44e-4, rel=0.2)  # the on-pad CG climb
     z_lo = cg_lo + c.legs.tip_below_tail_m  # the CG height at liftoff: the feet on the pad
     h_ap = events["apogee"].values["altitude_m"] - z_lo
     assert h_ap == pytest.approx(a.apogee_m, abs=1e-3)
@@ -472,8 +476,9 @@ def test_sizing_matches_6dof_plant_in_vertical_flight(cfg, f15, aero, aero_on):
     # dv/v = dh_apogee / (2 drop) magnifies the ~4e-5 m apogee residual)
     m_fall = c.airframe.dry_mass_kg + f15.casing_mass_kg + f15.loaded_mass_kg
     sel = down[(down[:, 0] - z_lo > 1.0) & (a.apogee_m - (down[:, 0] - z_lo) > 10.0)]
-    assert len(sel) > 100
+    assert len(sel) > 40  # the descent ticks from 1 m above the pad to 10 m below the 34 m apogee
     for z, v in sel[::10]:
         assert v == pytest.approx(sizing.fall_speed_at(m_fall, a.apogee_m, z - z_lo, drag), rel=1e-5)
-    if aero_on:  # the old sizing assumption (Cd 0.5 / 0.9) is several metres off the plant
-        assert sizing.ascent(other, f15, CD_CHECK * _area(cfg)).apogee_m < h_ap - 5.0
+    if aero_on:  # the old sizing assumption (Cd 0.5 / 0.9) is 0.2 m off the plant at this 34 m apogee (100x the
+        # tolerance above; 5 m at the unballasted vehicle's 116 m)
+        assert sizing.ascent(other, f15, CD_CHECK * _area(cfg)).apogee_m < h_ap - 0.1

@@ -21,7 +21,7 @@ class AscentConfig:
     position_gain_1_s2: float = spec(0.25, "1/s^2", 0.0, 100.0, "horizontal acceleration per m of position error")
     velocity_gain_1_s: float = spec(1.0, "1/s", 0.0, 100.0, "horizontal acceleration per m/s of velocity error")
     max_tilt_rad: float = spec(
-        4.0 * DEG, "rad", 0.0, 0.5, "largest commanded tilt (the angle of attack the 5 deg gimbal can hold)"
+        4.0 * DEG, "rad", 0.0, 0.5, "largest commanded tilt (an angle of attack the gimbal holds with margin)"
     )
     target_x_m: float = spec(0.0, "m", -1000.0, 1000.0, "horizontal position to climb over (east)")
     target_y_m: float = spec(0.0, "m", -1000.0, 1000.0, "horizontal position to climb over (north)")
@@ -47,7 +47,7 @@ class TrajectorySection:
     """Landing trajectory optimisation (§5.2; :mod:`vtvl_guidance.trajectory`)."""
 
     nodes: int = spec(20, "-", 4, 200, "node intervals over the rest of the burn")
-    max_tilt_rad: float = spec(20.0 * DEG, "rad", 0.0, 1.2, "largest tilt of the thrust (coning included)")
+    max_tilt_rad: float = spec(30.0 * DEG, "rad", 0.0, 1.2, "largest tilt of the thrust (coning included)")
     max_turn_rate_rad_s: float = spec(
         2.0, "rad/s", 0.01, 20.0, "largest turn rate of the mean thrust direction (eq. 56)"
     )
@@ -59,6 +59,13 @@ class TrajectorySection:
         "largest rate of change of the realised tilt (the attitude loop's slew, ~0.45 s for 20 deg)",
     )
     upright_s: float = spec(0.6, "s", 0.0, 3.0, "the thrust points straight up over the last part of the burn (eq. 55)")
+    upright_tilt_rad: float = spec(
+        0.5 * DEG,
+        "rad",
+        0.0,
+        0.17,
+        "largest tilt over the upright end of the burn (more leaves it authority over the horizontal velocity)",
+    )
     aim_height_m: float = spec(0.05, "m", 0.0, 2.0, "feet above the ground at burnout (the fall after it is short)")
     pad_weight_1_s2: float = spec(0.02, "1/s^2", 0.0, 100.0, "cost of the miss distance, (m/s)^2 per m^2")
     smooth_weight_s2: float = spec(0.01, "s^2", 0.0, 100.0, "cost of changes of the mean thrust acceleration")
@@ -94,6 +101,7 @@ class TrajectorySection:
             max_turn_rate_rad_s=self.max_turn_rate_rad_s,
             max_tilt_rate_rad_s=self.max_tilt_rate_rad_s,
             upright_s=self.upright_s,
+            upright_tilt_rad=self.upright_tilt_rad,
             aim_height_m=self.aim_height_m,
             pad_weight_1_s2=self.pad_weight_1_s2,
             smooth_weight_s2=self.smooth_weight_s2,

@@ -72,6 +72,7 @@ class TrajectoryConfig:
     max_turn_rate_rad_s: float = 2.0
     max_tilt_rate_rad_s: float = 0.5
     upright_s: float = 0.6
+    upright_tilt_rad: float = math.radians(0.5)
     aim_height_m: float = 0.05
     pad_weight_1_s2: float = 0.02
     smooth_weight_s2: float = 0.01
@@ -278,8 +279,9 @@ class LandingOptimizer:
         # its mean, moves the position. hold_k = ∫ (t_k+1 - s) T(s) ds / (T_mean,k dt²/2), 1 for a flat curve
         hold = self._position_hold(tau, dt)
         upright = tn[1:] > t_bo - c.upright_s - 1e-9
-        # upright: within 0.5 deg of vertical (an exact a = A e_z would leave the cone without interior)
-        zmin = np.where(upright, A * math.cos(math.radians(0.5)), A * math.cos(c.max_tilt_rad))
+        # upright: within a small cone about the vertical (the legs take a few degrees at contact), which leaves the
+        # last part of the burn the authority to null the horizontal velocity the return to upright leaves behind
+        zmin = np.where(upright, A * math.cos(c.upright_tilt_rad), A * math.cos(c.max_tilt_rad))
         # aerodynamics, affine in the thrust direction, along the previous plan's velocities (or the current one)
         w0 = np.tile([0.0, 0.0, -G], (n, 1))
         coef = np.zeros((n, 3))
@@ -313,9 +315,10 @@ class LandingOptimizer:
         # a tilted vehicle reaches the ground first with a foot R sin(tilt) lower: keep that clear while the plan
         # may tilt (the last nodes are upright)
         tilt_margin = m_.feet_radius_m * math.sin(c.max_tilt_rad)
+        up_margin = m_.feet_radius_m * math.sin(c.upright_tilt_rad)
         up_node = np.r_[False, upright]
         # and a margin for what the plan cannot know (the attitude loop's lag returning upright, gimbal losses)
-        P["floor"].value = floor + c.floor_margin_m + np.where(up_node, 0.0, tilt_margin)
+        P["floor"].value = floor + c.floor_margin_m + np.where(up_node, up_margin, tilt_margin)
         P["end_floor"].value = floor + c.aim_height_m
         P["pad"].value = np.asarray(pad_xy, dtype=float)
         P["sqdt"].value = np.sqrt(dt)
@@ -375,9 +378,10 @@ class ConingRealiser:
     resultant length ``ρ = (1 - sqrt(1 - κ²)) / κ`` toward ``φ_0``, so ``κ = 2ρ / (1 + ρ²)`` gives the mean
     ``A sin θ ρ`` horizontally (``ρ = |a_xy| / (A sin θ)``; ``ρ -> 1`` dwells at ``φ_0``: a plain tilt).
 
-    The attitude loop follows with a lag: the commanded tilt moves toward its target at ``tilt_rate_rad_s`` at most
-    (a step would saturate the gimbal and overshoot), and the azimuth is commanded ahead of the plan by the lag the
-    loop shows (the measured azimuth of the thrust axis behind the commanded one, low-passed, plus ``lead_s``).
+    The attitude loop follows with a lag: the commanded tilt grows toward its target at ``tilt_rate_rad_s`` at most
+    (a step would saturate the gimbal and overshoot) and returns toward upright at once, and the azimuth is
+    commanded ahead of the plan by the lag the loop shows (the measured azimuth of the thrust axis behind the
+    commanded one, low-passed, plus ``lead_s``).
     """
 
     def __init__(
@@ -431,8 +435,10 @@ class ConingRealiser:
             meas = math.atan2(ca[1], ca[0])
             err = (self._last_cmd_phi - meas + math.pi) % (2.0 * math.pi) - math.pi
             self.lag += (min(max(err, -1.0), 1.0) - self.lag) * min(1.0, dt_s / 0.2)
+        # into the cone at the slew rate (a step would saturate the gimbal and overshoot); back toward upright at
+        # once: a tumbling ignition starts the burn at up to 70 deg, and every tick spent there loses vertical thrust
         step = self.tilt_rate * dt_s
-        self.tilt += min(max(target_tilt - self.tilt, -step), step)
+        self.tilt = min(self.tilt + step, target_tilt)
         s = math.sin(self.tilt)
         kappa = 2.0 * rho / (1.0 + rho * rho)
         phidot = self.rate * (1.0 - kappa * math.cos(self.phi - phi0))

@@ -72,7 +72,7 @@ class NavPadConfig:
     zupt_velocity_std_m_s: float = spec(0.01, "m/s", 1e-5, 10.0, "zero-velocity pseudo-measurement std on the pad")
     zupt_position_std_m: float = spec(0.01, "m", 1e-5, 10.0, "pad-position pseudo-measurement std on the pad")
     liftoff_accel_margin_m_s2: float = spec(
-        0.8, "m/s^2", 0.05, 50.0, "specific force above g that means thrust > weight"
+        0.3, "m/s^2", 0.05, 50.0, "specific force above g that means thrust > weight"
     )
     liftoff_samples: int = spec(4, "-", 1, 1000, "consecutive IMU samples above the margin that declare liftoff")
 

@@ -726,11 +726,17 @@ def combine(parts: list[Part], name: str = "total") -> Part:
     return Part(name, float(m), float(zc), float(it), float(ia))
 
 
+#: aft end of the landing ballast: its centre on the CG of the other dry parts (0.2548 m), so the ballast adds
+#: mass without moving the dry CG
+_BALLAST_Z0_M = 0.23185
+
+
 def reference_dry_parts() -> list[Part]:
     """Parts of the reference vehicle's dry airframe (``docs/vehicle.md``, table "dry mass breakdown").
 
     76 mm x 0.60 m body tube, 0.18 m tangent-ogive nose (paper A.1 geometry), legs, twin-motor TVC gimbal,
-    roll reaction wheel, avionics. ``combine(reference_dry_parts())`` gives the ``airframe.dry_*`` values.
+    roll reaction wheel, avionics, landing ballast. ``combine(reference_dry_parts())`` gives the ``airframe.dry_*``
+    values.
     """
     return [
         thin_tube("body tube (kraft-phenolic, 76 mm x 0.60 m, ~1 mm wall)", 0.110, 0.0, 0.60, 0.0375),
@@ -742,6 +748,11 @@ def reference_dry_parts() -> list[Part]:
         ring("reaction-wheel rotor (brass rim)", 0.040, 0.22, 0.018, 0.028, 0.010),
         solid_cylinder("avionics bay: FC/IMU/baro/radio, 2S LiPo, sled", 0.090, 0.30, 0.12, 0.030),
         thin_tube("wiring, fasteners, adhesive, paint", 0.050, 0.0, 0.60, 0.035),
+        # the landing trade (docs/vehicle.md, "Landing trade"): ballast so the landing motor's impulse about
+        # cancels the fall from apogee (a Δv surplus the coning can shed), centred on the unballasted dry CG
+        solid_cylinder(
+            "landing ballast: lead slug, 30 mm x 46 mm, on the centre line", 0.370, _BALLAST_Z0_M, 0.046, 0.015
+        ),
     ]
 
 
@@ -761,7 +772,7 @@ def scaled_motor(motor: EngMotor, factor: float) -> EngMotor:
     return dataclasses.replace(motor, thrust_n=f, cum_impulse_ns=cumulative_impulse(motor.time_s, f))
 
 
-TRADE_DRY_MASSES_KG = (0.40, 0.45, 0.50, 0.55, 0.60, 0.65, 0.70, 0.80)
+TRADE_DRY_MASSES_KG = (0.40, 0.45, 0.50, 0.55, 0.60, 0.65, 0.70, 0.80, 0.85, 0.88, 0.92, 0.95)
 """Dry masses of the trade table of ``docs/vehicle.md``, kg."""
 
 
@@ -818,7 +829,8 @@ def report(vehicle_yaml: str) -> str:
             f" {d.delta_v_surplus_m_s:.2f} {math.degrees(d.tilt_rad):.1f}"
         )
     lines.append("motor dispersion (ascent hot, landing weak):")
-    for m, drag, label in [(md, None, "vacuum"), (md, aero, "aero"), (0.60, aero, "aero"), (0.65, aero, "aero")]:
+    rows = [(md, None, "vacuum"), (md, aero, "aero"), (0.55, aero, "aero"), (0.60, aero, "aero"), (0.65, aero, "aero")]
+    for m, drag, label in rows:
         cells = []
         for s in (0.05, 0.10):
             f = feasibility(m, scaled_motor(asc_m, 1 + s), scaled_motor(lan_m, 1 - s), delay, drag, drag)

@@ -54,6 +54,18 @@ GUIDANCE_TOPICS = {
 }
 #: --guidance choices: none (the control loop's default setpoint), the §5.2 trajectory optimisation, the §5.1 ignition
 GUIDANCE = ("none", "trajectory", "ignition")
+#: the control law the default run flies (the control comparison's best, docs/control.md)
+DEFAULT_CONTROLLER = "lqr_d_td"
+
+
+def resolve_defaults(controller: str, nav: str | None, guidance: str | None) -> tuple[str, str]:
+    """``(nav, guidance)`` of a run: the ones left unset (None) follow the controller. A feedback law flies the
+    mission (``riekf``, ``trajectory``); ``none`` and ``open_loop`` have no use for either (``none``)."""
+    feedback = controller not in ("none", "open_loop")
+    return (
+        nav if nav is not None else ("riekf" if feedback else "none"),
+        guidance if guidance is not None else ("trajectory" if feedback else "none"),
+    )
 SIM_TOPICS = ("/clock", "/imu", "/baro", "/truth/odom", "/truth/actuators", "/wheel/encoder", "/vehicle/events")
 
 

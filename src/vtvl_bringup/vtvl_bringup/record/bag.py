@@ -677,6 +677,22 @@ def events(bag: str | os.PathLike, topic: str = "/vehicle/events") -> list[Event
     return out
 
 
+def phase_spans(bag: str | os.PathLike, topic: str = "/guidance/status") -> list[tuple[float, float, str]]:
+    """The flight phases guidance published, as ``(t_start_s, t_end_s, phase)`` spans (status message = phase)."""
+    spans: list[list] = []
+    for _t, m in decode_topic(bag, topic):
+        if not m.status:
+            continue
+        t, ph = _stamp_s(m), m.status[0].message
+        if spans and spans[-1][2] == ph:
+            spans[-1][1] = t
+        else:
+            if spans:
+                spans[-1][1] = t
+            spans.append([t, t, ph])
+    return [(a, b, c) for a, b, c in spans]
+
+
 def counts_json(counts: dict[str, int]) -> str:
     """Per-topic counts as stable JSON text (for logs)."""
     return json.dumps(dict(sorted(counts.items())), indent=None)

@@ -3,7 +3,8 @@
 Reads /truth/odom (nav_msgs/Odometry), /truth/actuators (sensor_msgs/JointState, joints gimbal_x,
 gimbal_y [position = gimbal angle, rad], wheel [velocity = wheel speed rad/s, effort = wheel torque N·m],
 ascent_motor and landing_motor [effort = thrust N]), /vehicle/events (diagnostic_msgs/DiagnosticArray),
-/imu, /baro and, if present, /nav/odom (drawn dashed against the truth). Every time axis is sim time in
+/imu, /baro and, if present, /nav/odom (drawn dashed against the truth) and /guidance/status (the flight phases,
+shaded on the altitude plots). Every time axis is sim time in
 seconds; events are vertical lines labelled with the event name.
 
 Attitude angles: q_nb = Rz(yaw) Ry(pitch) Rx(roll) (body x right, y forward, z toward the nose; the
@@ -44,6 +45,7 @@ class Flight:
     baro: dict[str, np.ndarray]
     events: list[bagmod.Event] = field(default_factory=list)
     name: str = ""
+    phases: list[tuple[float, float, str]] = field(default_factory=list)  # guidance's (t0, t1, phase)
 
 
 def load_flight(bag: str | os.PathLike) -> Flight:
@@ -63,6 +65,7 @@ def load_flight(bag: str | os.PathLike) -> Flight:
         baro=bagmod.fluid_pressure_arrays(bag) if "/baro" in topics else {},
         events=bagmod.events(bag) if "/vehicle/events" in topics else [],
         name=Path(bag).name,
+        phases=bagmod.phase_spans(bag) if "/guidance/status" in topics else [],
     )
 
 
@@ -105,6 +108,33 @@ def _mark_events(ax, events, labels: bool = True) -> None:
             )
 
 
+#: shading of the flight phases (guidance's /guidance/status)
+PHASE_COLORS = {
+    "PAD": "0.85",
+    "ASCENT": "tab:orange",
+    "COAST": "tab:blue",
+    "DESCENT": "tab:purple",
+    "LANDING_BURN": "tab:red",
+    "TOUCHDOWN": "tab:green",
+    "ABORT": "black",
+}
+
+
+def _shade_phases(ax, phases) -> None:
+    seen = set()
+    for t0, t1, ph in phases:
+        ax.axvspan(
+            t0,
+            t1,
+            color=PHASE_COLORS.get(ph, "0.6"),
+            alpha=0.12,
+            lw=0,
+            label=None if ph in seen else ph.lower().replace("_", " "),
+            gid=f"phase:{ph}",
+        )
+        seen.add(ph)
+
+
 def _finish(ax, ylabel, events, labels=True, legend=True) -> None:
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
@@ -123,7 +153,8 @@ def _fig_altitude(f: Flight, ax=None, labels=True):
         ax.plot(f.truth["t_s"], f.truth["p_n"][:, 2], label="truth z")
     if _has(f.nav):
         ax.plot(f.nav["t_s"], f.nav["p_n"][:, 2], "--", label="nav z")
-    ax.set_title("Altitude above pad")
+    _shade_phases(ax, f.phases)
+    ax.set_title("Altitude above pad" + (" (shaded: flight phases)" if f.phases else ""))
     _finish(ax, "z [m]", f.events, labels)
     return fig
 

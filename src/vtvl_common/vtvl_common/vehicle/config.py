@@ -42,11 +42,16 @@ class AirframeConfig:
         "decides tail-first stability (docs/aero.md)",
     )
     dry_mass_kg: float = spec(
-        0.55, "kg", 0.01, 100.0, "mass of the airframe, avionics, gimbal, wheel and legs, without motors", lo_open=True
+        0.92,
+        "kg",
+        0.01,
+        100.0,
+        "mass of the airframe, avionics, gimbal, wheel, legs and ballast, without motors",
+        lo_open=True,
     )
     dry_cg_from_tail_m: float = spec(0.255, "m", 0.0, 10.0, "centre of mass of the dry airframe, from the tail")
     dry_inertia_transverse_kg_m2: float = spec(
-        0.0210,
+        0.02105,
         "kg*m^2",
         0.0,
         100.0,
@@ -54,7 +59,7 @@ class AirframeConfig:
         lo_open=True,
     )
     dry_inertia_axial_kg_m2: float = spec(
-        4.87e-4, "kg*m^2", 0.0, 10.0, "dry moment of inertia about the centre line (z)", lo_open=True
+        5.29e-4, "kg*m^2", 0.0, 10.0, "dry moment of inertia about the centre line (z)", lo_open=True
     )
 
 
@@ -91,7 +96,7 @@ class GimbalConfig:
     """Thrust-vector gimbal, eqs. 21-24."""
 
     limit_rad: float = spec(
-        5.0 * DEG, "rad", 0.0, 0.5, "maximum deflection of the thrust vector from the centre line", lo_open=True
+        8.0 * DEG, "rad", 0.0, 0.5, "maximum deflection of the thrust vector from the centre line", lo_open=True
     )
     delay_s: float = spec(0.07, "s", 0.0, 1.0, "command delay of eq. 21")
     sample_s: float = spec(0.02, "s", 0.001, 1.0, "sampling grid of eq. 21 (round(t - delay, sample))")
