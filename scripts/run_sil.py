@@ -32,6 +32,7 @@ _venv.ensure()
 from vtvl_bringup.launch import sil  # noqa: E402
 from vtvl_common.params import key_value  # noqa: E402
 
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seed", type=int, default=0, help="run seed (sensor noise, turbulence); default 0")

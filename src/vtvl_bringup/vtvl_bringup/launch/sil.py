@@ -66,6 +66,8 @@ def resolve_defaults(controller: str, nav: str | None, guidance: str | None) -> 
         nav if nav is not None else ("riekf" if feedback else "none"),
         guidance if guidance is not None else ("trajectory" if feedback else "none"),
     )
+
+
 SIM_TOPICS = ("/clock", "/imu", "/baro", "/truth/odom", "/truth/actuators", "/wheel/encoder", "/vehicle/events")
 
 
