@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
         type=float,
         default=2.0,
         metavar="S",
-        help="wall-clock wait for a tick's inputs before it is a fault (default 2)",
+        help="wall-clock wait for a tick's inputs before it is a fault (default 2; tick 0 waits at least 10)",
     )
     ap.add_argument("--on-timeout", choices=("continue", "abort"), default="continue")
     ap.add_argument("--wall-timeout", type=float, default=600.0, metavar="S", help="give up after this wall time")

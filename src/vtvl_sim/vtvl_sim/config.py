@@ -23,6 +23,9 @@ class SimRunConfig:
         "", "", doc="comma-separated topics awaited every tick, e.g. '/control/cmd,/guidance/motor'"
     )
     lockstep_timeout_s: float = spec(2.0, "s", 0.001, 600.0, "wall-clock wait for a tick's inputs before it is a fault")
+    first_tick_timeout_s: float = spec(
+        10.0, "s", 0.001, 600.0, "the wait for tick 0's inputs (start-up grace; then lockstep_timeout_s)"
+    )
     on_timeout: str = spec("continue", "", doc="after a lockstep timeout", choices=("continue", "abort"))
     recorder_window_ticks: int = spec(
         0, "-", 0, 100000, "max ticks the sim may run ahead of /recorder/progress (0: no recorder)"

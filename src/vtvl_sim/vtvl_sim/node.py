@@ -210,6 +210,10 @@ class SimNode(Node):
         """Wait for tick ``t_ns``'s inputs; returns (moment command, fire latch, keep going, fire offset s)."""
         rc, b = self.run_cfg, self.barrier
         wait_s = self.cfg.integration.tick_s if rc.realtime else rc.lockstep_timeout_s
+        if t_ns == 0 and not rc.realtime:
+            # tick 0's inputs cross every link of the graph for the first time (late-joiner deliveries of
+            # endpoints matched just before the start, each node's first callbacks): a start-up grace
+            wait_s = max(wait_s, rc.first_tick_timeout_s)
         arrived = self._spin_until(lambda: b.ready(t_ns), wait_s)
         if b.lost:  # a lost input that came back answers this tick within a moment: give it that moment
             lost = list(b.lost)
@@ -220,7 +224,7 @@ class SimNode(Node):
         else:
             timed_out = not arrived
         cmd, fire, events, ok, fire_offset = resolve_inputs(
-            b, t_ns, timed_out, rc.lockstep_timeout_s, rc.on_timeout == "abort", fire
+            b, t_ns, timed_out, rc.lockstep_timeout_s if rc.realtime else wait_s, rc.on_timeout == "abort", fire
         )
         for ev in events:
             self._event(ev.t_ns, ev.name, ev.message, ev.values, ev.level)
