@@ -16,7 +16,7 @@ pytestmark = pytest.mark.graph
 rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 
@@ -184,3 +184,38 @@ def test_player_republishes_raw_bytes_in_order(ros, tmp_path):
     # per topic, identical bytes in recorded order (DDS orders per writer, not across topics)
     for topic in ("/clock", "/imu"):
         assert [d for tp, d in got if tp == topic] == [d for tp, d in expected if tp == topic]
+
+
+@pytest.mark.parametrize("ros", [7], indirect=True)
+def test_a_listed_topic_published_before_the_recorder_matches_is_recorded_whole(ros, tmp_path):
+    """A node that creates its transient-local publisher late (after a warm-up) and publishes at once, before the
+    recorder has matched it: the recorder waited for the publisher to subscribe with its QoS, so the writer's
+    history reaches the bag (a volatile reader created before the writer appeared lost those messages)."""
+    node, ex, procs = ros
+    bag = tmp_path / "late"
+    # with the types given (as the launcher does) the recorder could subscribe before any writer exists
+    types = "types:=[rosgraph_msgs/msg/Clock,sensor_msgs/msg/Imu,nav_msgs/msg/Odometry]"
+    rec = _start_recorder(procs, bag, tmp_path, ("-p", types))
+    clock = node.create_publisher(Clock, "/clock", QOS)
+    _spin_until(ex, lambda: clock.get_subscription_count() >= 1, 60, "the recorder on /clock")
+    t_end = time.monotonic() + 1.0  # the recorder has long subscribed to what it can: /truth/odom has no writer
+    while time.monotonic() < t_end:
+        ex.spin_once(timeout_sec=0.05)
+    odom = node.create_publisher(Odometry, "/truth/odom", LOCKSTEP_QOS)
+    n = 40
+    for k in range(n):  # at once: before discovery can have matched the recorder
+        od = Odometry()
+        od.header.stamp = _stamp(k * 20_000_000)
+        odom.publish(od)
+    clock.publish(Clock(clock=_stamp(0)))
+    _spin_until(ex, lambda: odom.get_subscription_count() >= 1, 60, "the recorder on /truth/odom")
+    # the recorder's reader took the writer's durability: a late match still gets the writer's history (in a fresh
+    # checkout, numba compiling in every process, a volatile reader matched 1.6 s late lost 81 of 151 commands)
+    readers = node.get_subscriptions_info_by_topic("/truth/odom")
+    assert [r.qos_profile.durability for r in readers] == [DurabilityPolicy.TRANSIENT_LOCAL]
+    t_end = time.monotonic() + 2.0
+    while time.monotonic() < t_end:
+        ex.spin_once(timeout_sec=0.05)
+    rec.send_signal(signal.SIGTERM)
+    assert rec.wait(timeout=30) == 0, (tmp_path / "recorder.log").read_text()
+    assert B.message_counts(bag).get("/truth/odom", 0) == n

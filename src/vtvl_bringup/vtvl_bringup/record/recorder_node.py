@@ -93,9 +93,13 @@ class RecorderNode(Node):
             return
         graph = dict(self.get_topic_names_and_types())
         names = list(graph) if (self._all or self._others) else self.missing
-        names += [t for t in self.missing if t not in graph]
         for topic in names:
             if topic in self._subs or topic in self._ignored:
+                continue
+            # a listed topic is subscribed only once a publisher is seen: its QoS decides ours, and a
+            # transient-local reader matched late still receives the writer's history (a volatile one made before
+            # the writer appeared would lose whatever was published before the match)
+            if not self.get_publishers_info_by_topic(topic):
                 continue
             msgtype = self._wanted.get(topic) or (graph[topic][0] if graph.get(topic) else None)
             if msgtype is None:
