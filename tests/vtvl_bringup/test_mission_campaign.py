@@ -60,6 +60,50 @@ def test_repro_command_gives_the_plant_its_dispersions_and_keeps_the_nominal_gnc
     assert prep.params["vtvl_sim"]["airframe.dry_mass_kg"] == disp["airframe.dry_mass_kg"]
 
 
+def _drawn(**over):
+    from vtvl_bringup import paths
+    from vtvl_common.params import from_flat
+    from vtvl_common.vehicle.config import VehicleConfig
+
+    flat = M._nominal(M.MissionSpec(0))
+    flat.update(over)
+    return from_flat(VehicleConfig, flat, source="test"), paths.config_dir()
+
+
+def test_the_1d_surplus_follows_both_motors():
+    """A stronger landing motor leaves more to shed, by about its extra Δv (rocket equation); a stronger ascent
+    motor raises the apogee, so the fall is faster and leaves less."""
+    import math
+
+    from vtvl_common.vehicle.motor import load_eng
+
+    nom = M.surplus_1d(*_drawn())
+    strong_landing = M.surplus_1d(*_drawn(**{"landing_motor.thrust_scale": 1.02}))
+    strong_ascent = M.surplus_1d(*_drawn(**{"ascent_motor.thrust_scale": 1.01}))
+    weak_ascent = M.surplus_1d(*_drawn(**{"ascent_motor.thrust_scale": 0.98}))
+    assert strong_ascent < nom < weak_ascent
+    v, cdir = _drawn()
+    lan = load_eng(cdir / v.landing_motor.eng_file)
+    asc = load_eng(cdir / v.ascent_motor.eng_file)
+    m0 = v.airframe.dry_mass_kg + asc.casing_mass_kg + lan.loaded_mass_kg
+    dv = lan.total_impulse_ns / lan.propellant_mass_kg * math.log(m0 / (m0 - lan.propellant_mass_kg))
+    assert 0.7 * 0.02 * dv < strong_landing - nom < 1.2 * 0.02 * dv
+
+
+def test_runs_are_binned_by_their_surplus():
+    runs = [
+        {"verdict": "landed", "surplus_1d_m_s": -0.2},
+        {"verdict": "relifted", "surplus_1d_m_s": 1.7},
+        {"verdict": "crashed", "surplus_1d_m_s": -3.0},
+        {"verdict": "landed", "surplus_1d_m_s": 9.0},
+        {"verdict": "hard", "surplus_1d_m_s": None},
+    ]
+    rows = M.by_surplus(runs, edges=(-1.0, 0.0, 1.0))
+    assert [r["runs"] for r in rows] == [1, 1, 0, 2]
+    assert [r["landed"] for r in rows] == [0, 1, 0, 1]
+    assert rows[3]["verdicts"]["relifted"] == 1 and rows[0]["verdicts"]["crashed"] == 1
+
+
 @pytest.mark.slow
 def test_two_runs_summary_and_outputs(tmp_path):
     res = M.run_mission_campaign(
@@ -72,6 +116,7 @@ def test_two_runs_summary_and_outputs(tmp_path):
     assert s["runs"] == 2 and 0 <= s["landed"] <= 2
     assert sum(s["verdicts"].values()) == 2
     assert files["distributions"].is_file()
+    assert sum(b["runs"] for b in s["by_surplus"]) == 2
     fails = files["failures"].read_text()
     for r in res["runs"]:
         assert r["fired"] and r["phases"][:3] == ["PAD", "ASCENT", "COAST"]

@@ -21,6 +21,7 @@ the graph (``--plant-set`` gives the plant its dispersions while guidance and co
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from collections.abc import Sequence
@@ -44,6 +45,9 @@ __all__ = [
     "run_one",
     "run_mission_campaign",
     "summarize",
+    "surplus_1d",
+    "SURPLUS_BINS_M_S",
+    "by_surplus",
     "write_outputs",
     "SCATTER_SWEEP",
 ]
@@ -51,6 +55,8 @@ __all__ = [
 _STREAM = 0x1A7D
 #: impulse scatter (σ) of the success-versus-scatter sweep
 SCATTER_SWEEP = (0.0, 0.01, 0.02, 0.03, 0.04, 0.05)
+#: edges of the 1-D surplus bins of the campaign's "landed by surplus" table, m/s
+SURPLUS_BINS_M_S = (-1.5, -0.75, 0.0, 0.75, 1.5, 2.25)
 
 
 @dataclass(frozen=True)
@@ -113,6 +119,31 @@ def dispersed_overrides(spec: MissionSpec, nominal: dict[str, Any]) -> dict[str,
     }
 
 
+def surplus_1d(vehicle: VehicleConfig, config_dir: Path) -> float:
+    """The 1-D landing Δv surplus of a drawn vehicle, m/s (:func:`vtvl_sim.sizing.feasibility` with the plant's
+    aerodynamics, each motor's curve times its drawn ``thrust_scale``, the drawn dry mass): positive, what the
+    landing burn must shed by tilting or coning (too much of it and the feet meet the ground while the motor still
+    burns above the vehicle's weight); negative, a shortfall (the vertical burn cannot cancel the fall). Both motors
+    move it: 2 % of ascent impulse is 2.6 m of apogee, -0.76 m/s; 2 % of landing impulse about +0.95 m/s
+    (docs/guidance.md)."""
+    from vtvl_common.vehicle.motor import load_eng
+    from vtvl_sim import sizing
+
+    base = Path(config_dir)
+    asc = load_eng(base / vehicle.ascent_motor.eng_file)
+    lan = load_eng(base / vehicle.landing_motor.eng_file)
+    aero = sizing.AeroDrag.from_config(vehicle, asc, lan)
+    f = sizing.feasibility(
+        vehicle.airframe.dry_mass_kg,
+        sizing.scaled_motor(asc, vehicle.ascent_motor.thrust_scale),
+        sizing.scaled_motor(lan, vehicle.landing_motor.thrust_scale),
+        vehicle.landing_motor.ignition_delay_s,
+        aero,
+        aero,
+    )
+    return float(f.delta_v_surplus_m_s)
+
+
 def repro_command(spec: MissionSpec, overrides: dict[str, Any]) -> str:
     """The ``run_sil.py`` command that flies this run through the graph."""
 
@@ -165,6 +196,7 @@ def run_one(spec: MissionSpec) -> dict[str, Any]:
         "relifts": int(end.get("relifts", 0)),
         "miss_m": end.get("miss_m"),
         "apogee_m": s.get("apogee_m"),
+        "surplus_1d_m_s": surplus_1d(plant_v, paths.config_dir()),
         "fired": bool(g is not None and g.fired),
         "fire_altitude_m": g.fire_log[0]["z_m"] if g is not None and g.fire_log else None,
         "thrust_scale_estimate": g.thrust.scale if g is not None else None,
@@ -264,12 +296,24 @@ def summarize(runs: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+def by_surplus(runs: list[dict[str, Any]], edges: Sequence[float] = SURPLUS_BINS_M_S) -> list[dict[str, Any]]:
+    """Runs and verdicts per bin of the 1-D surplus (:func:`surplus_1d`; open-ended first and last bins)."""
+    lims = [-math.inf, *edges, math.inf]
+    rows = []
+    for lo, hi in itertools.pairwise(lims):
+        sel = [r for r in runs if r.get("surplus_1d_m_s") is not None and lo <= r["surplus_1d_m_s"] < hi]
+        verdicts = {v: sum(r["verdict"] == v for r in sel) for v in vd.VERDICTS}
+        rows.append({"lo_m_s": lo, "hi_m_s": hi, "runs": len(sel), "landed": verdicts[vd.LANDED], "verdicts": verdicts})
+    return rows
+
+
 def write_outputs(result: dict[str, Any], out_dir: str | Path, plots: bool = True) -> dict[str, Path]:
     """``summary.json`` (the issue's keys, plus the sweep), ``runs.json``, ``failures.md`` and plots."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     summ = summarize(result["runs"])
     summ["sweep"] = {sig: summarize(rs) for sig, rs in result["sweep"].items()}
+    summ["by_surplus"] = by_surplus(result["runs"])
     summ["config"] = result["config"]
     files = {"summary": out / "summary.json", "runs": out / "runs.json", "failures": out / "failures.md"}
     files["summary"].write_text(json.dumps(summ, indent=2))
@@ -282,17 +326,34 @@ def write_outputs(result: dict[str, Any], out_dir: str | Path, plots: bool = Tru
         },
     }
     files["runs"].write_text(json.dumps(slim, indent=1))
-    lines = ["# Failed landings", "", "| seed | verdict | contact m/s | tilt ° | after burnout s | relifts | miss m |"]
-    lines.append("|---|---|---|---|---|---|---|")
-    fails = [r for r in result["runs"] if r["verdict"] != vd.LANDED]
 
     def f(x: Any, fmt: str) -> str:
         return "–" if x is None else format(x, fmt)
 
+    lines = [
+        "# Failed landings",
+        "",
+        "Landed by the 1-D Δv surplus the drawn motors and mass leave (positive: to shed; negative: a shortfall;",
+        "`vtvl_bringup.campaign.mission.surplus_1d`):",
+        "",
+        "| 1-D surplus, m/s | runs | landed | " + " | ".join(v for v in vd.VERDICTS if v != vd.LANDED) + " |",
+        "|---|---|---|" + "---|" * (len(vd.VERDICTS) - 1),
+    ]
+    for b in summ["by_surplus"]:
+        rng = f"{f(b['lo_m_s'], '+.2f')} to {f(b['hi_m_s'], '+.2f')}".replace("-inf to ", "< ").replace(
+            " to +inf", " and up"
+        )
+        cells = " | ".join(str(b["verdicts"][v]) for v in vd.VERDICTS if v != vd.LANDED)
+        lines.append(f"| {rng} | {b['runs']} | {b['landed']} | {cells} |")
+    lines += ["", "| seed | verdict | contact m/s | tilt ° | after burnout s | relifts | miss m | 1-D surplus m/s |"]
+    lines.append("|---|---|---|---|---|---|---|---|")
+    fails = [r for r in result["runs"] if r["verdict"] != vd.LANDED]
+
     for r in fails:
         lines.append(
             f"| {r['seed']} | {r['verdict']} | {f(r['contact_speed_m_s'], '.2f')} | {f(r['contact_tilt_deg'], '.1f')} "
-            f"| {f(r['contact_after_burnout_s'], '.3f')} | {r['relifts']} | {f(r['miss_m'], '.1f')} |"
+            f"| {f(r['contact_after_burnout_s'], '.3f')} | {r['relifts']} | {f(r['miss_m'], '.1f')} "
+            f"| {f(r.get('surplus_1d_m_s'), '+.2f')} |"
         )
     lines.append("")
     for r in fails:
@@ -319,7 +380,8 @@ def _plots(result: dict[str, Any], summ: dict[str, Any], out: Path) -> dict[str,
 
     runs = result["runs"]
     files: dict[str, Path] = {}
-    fig, axs = plt.subplots(1, 3, figsize=(14, 4))
+    fig, axs2 = plt.subplots(2, 2, figsize=(12, 8))
+    axs = axs2.ravel()
     sp = [r["contact_speed_m_s"] for r in runs if r["contact_speed_m_s"] is not None]
     axs[0].hist(sp, bins=30, color="tab:blue")
     axs[0].axvline(1.5, color="r", ls="--", label="legs' limit 1.5 m/s")
@@ -331,17 +393,24 @@ def _plots(result: dict[str, Any], summ: dict[str, Any], out: Path) -> dict[str,
     colors = {v: c for v, c in zip(vd.VERDICTS, ("tab:green", "tab:orange", "tab:purple", "tab:red", "k", "grey"))}
     for r in runs:
         d = r["dispersions"]
-        axs[2].scatter(
-            d["landing_motor.thrust_scale"],
-            r["contact_after_burnout_s"] or 0.0,
-            c=colors.get(r["verdict"], "grey"),
-            s=14,
-        )
+        c = colors.get(r["verdict"], "grey")
+        x = r.get("surplus_1d_m_s")
+        if x is None:
+            continue
+        axs[2].scatter(x, r["contact_after_burnout_s"] or 0.0, c=c, s=14)
+        axs[3].scatter(x, d["wind.speed_m_s"], c=c, s=14)
     for v, c in colors.items():
         axs[2].scatter([], [], c=c, label=v)
     axs[2].axhline(0.0, color="k", lw=0.5)
-    axs[2].set(xlabel="landing motor impulse scale", ylabel="contact after burnout, s", title="verdict by motor")
+    axs[2].set(
+        xlabel="1-D Δv surplus of the drawn motors and mass, m/s",
+        ylabel="contact after burnout, s",
+        title="verdict by surplus (both motors' impulse, the mass)",
+    )
     axs[2].legend(fontsize=7)
+    axs[3].set(xlabel="1-D Δv surplus, m/s", ylabel="steady wind, m/s", title="verdict by surplus and wind")
+    for ax in axs[2:]:
+        ax.axvline(0.0, color="k", lw=0.5)
     fig.tight_layout()
     files["distributions"] = out / "distributions.png"
     fig.savefig(files["distributions"], dpi=110)
