@@ -144,3 +144,20 @@ def test_coning_tilt_grows_at_the_slew_rate_and_returns_at_once():
     th0 = math.radians(60.0)
     _u, _ud, tilt, _rho = r.direction(a, A, dt, np.array([math.sin(th0), 0.0, math.cos(th0)]))
     assert tilt == pytest.approx(target, abs=1e-12)
+
+
+def test_the_landing_window_stops_the_nominal_motor_and_not_a_weak_one():
+    """From the nominal motor's best ignition on an upright fall, its plan stops at the aim (the fall after burnout
+    from ``aim_height`` is the whole touchdown speed) without touching the floor; a motor 10 % weak fired there
+    cannot cancel the fall (its plan dips below the floor), and a 10 % strong one cannot shed it all."""
+    from vtvl_guidance.trajectory import landing_window
+
+    cfg = TrajectoryConfig(max_tilt_rad=math.radians(30.0), cone_rate_rad_s=2.0)
+    w = landing_window(_model(dry_mass_kg=0.92), cfg, apogee_m=33.0, scales=(0.9, 1.0, 1.1), offsets=0)
+    assert w.fire_heights_m.shape == (1,) and w.best == 0
+    aim = math.sqrt(2.0 * G * cfg.aim_height_m)
+    _weak, nominal, strong = w.touchdown_m_s[0]
+    assert w.ground_violation_m[0, 1] < 0.005 and nominal < 1.1 * aim
+    assert w.ground_violation_m[0, 0] > 0.5
+    assert strong > 1.5 * aim
+    assert 0.0 < w.fire_speeds_m_s[0] and 8.0 <= w.fire_heights_m[0] <= 33.0

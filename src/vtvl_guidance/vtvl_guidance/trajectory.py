@@ -58,7 +58,15 @@ import numpy as np
 
 from .model import G, GuidanceModel
 
-__all__ = ["TrajectoryConfig", "BurnPlan", "LandingOptimizer", "ConingRealiser", "coast"]
+__all__ = [
+    "TrajectoryConfig",
+    "BurnPlan",
+    "LandingOptimizer",
+    "ConingRealiser",
+    "coast",
+    "LandingWindow",
+    "landing_window",
+]
 
 _UP3 = np.array([0.0, 0.0, 1.0])
 
@@ -448,3 +456,59 @@ class ConingRealiser:
         u = np.array([s * math.cos(ph), s * math.sin(ph), math.cos(self.tilt)])
         u_dot = np.array([-s * math.sin(ph) * phidot, s * math.cos(ph) * phidot, 0.0])
         return u, u_dot, self.tilt, rho
+
+
+@dataclass
+class LandingWindow:
+    """What the landing optimiser can absorb from one fire instant (:func:`landing_window`)."""
+
+    fire_heights_m: np.ndarray  # (F,) CG height at ignition of each fire candidate (the fall from apogee, upright)
+    fire_speeds_m_s: np.ndarray  # (F,) descent speed there
+    scales: np.ndarray  # (S,) landing impulse scales
+    touchdown_m_s: np.ndarray  # (F, S) planned touchdown speed (the fall after burnout onto the feet)
+    ground_violation_m: np.ndarray  # (F, S) deepest dip of the CG below the floor before burnout (0: none)
+    best: int  # index of the fire height the nominal motor plans best from
+
+
+def landing_window(
+    model: GuidanceModel,
+    cfg: TrajectoryConfig | None = None,
+    apogee_m: float = 33.0,
+    scales=(0.94, 0.96, 0.98, 1.0, 1.02, 1.04, 1.06),
+    offsets: int = 4,
+    step: int = 2,
+) -> LandingWindow:
+    """Plan the landing burn from an upright, windless fall from ``apogee_m`` for motors of impulse ``scales``.
+
+    The nominal motor's best ignition on the fall is found first (every tick from 40 m down to 8 m); then every
+    scale is planned from it and from ``offsets`` candidates ``step`` ticks apart on either side. The plan is the
+    model's own best case (no tumble, no swing, no wind): a landing the flights cannot make from here is one the
+    realisation loses."""
+    opt = LandingOptimizer(model, cfg)
+    p = np.array([0.0, 0.0, float(apogee_m)])
+    v = np.array([0.0, 0.0, -0.05])
+    states = []
+    while p[2] > 5.0 and len(states) < 2000:
+        p, v = coast(model, p, v, _UP3, model.tick_s)
+        states.append((p.copy(), v.copy()))
+    cand = [i for i, (pp, _v) in enumerate(states) if 8.0 <= pp[2] <= 40.0]
+    if not cand:
+        raise ValueError(f"landing_window: a fall from {apogee_m} m never passes 8-40 m")
+    costs = [opt.solve(0.0, 0.0, states[i][0], states[i][1], _UP3).cost for i in cand]
+    i0 = cand[int(np.argmin(costs))]
+    idx = [i for i in range(i0 - offsets * step, i0 + offsets * step + 1, step) if 0 <= i < len(states)]
+    sc = np.asarray(scales, dtype=float)
+    td = np.zeros((len(idx), len(sc)))
+    gv = np.zeros_like(td)
+    for a, i in enumerate(idx):
+        for b, s in enumerate(sc):
+            plan = opt.solve(0.0, 0.0, states[i][0], states[i][1], _UP3, scale=float(s))
+            td[a, b], gv[a, b] = plan.touchdown_speed_m_s, plan.ground_violation_m
+    return LandingWindow(
+        np.array([states[i][0][2] for i in idx]),
+        np.array([-states[i][1][2] for i in idx]),
+        sc,
+        td,
+        gv,
+        idx.index(i0),
+    )
