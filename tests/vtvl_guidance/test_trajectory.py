@@ -161,3 +161,53 @@ def test_the_landing_window_stops_the_nominal_motor_and_not_a_weak_one():
     assert w.ground_violation_m[0, 0] > 0.5
     assert strong > 1.5 * aim
     assert 0.0 < w.fire_speeds_m_s[0] and 8.0 <= w.fire_heights_m[0] <= 33.0
+
+
+def _constant_plan(a_n: np.ndarray, a_max: float, t_end: float):
+    from vtvl_guidance.trajectory import BurnPlan
+
+    n = 4
+    t = np.linspace(0.0, t_end, n + 1)
+    z = np.zeros((n + 1, 3))
+    return BurnPlan(t, z, z, np.tile(a_n, (n, 1)), np.full(n, a_max), 0.0, 0.0, "optimal", 0.0)
+
+
+def test_the_predicted_cone_swing_is_the_analytic_one():
+    """A pure cone (ρ = 0) of tilt θ at rate Ω about the vertical: over half a turn the thrust swings the horizontal
+    velocity by 2 A sin θ / Ω off the mean (zero), back to zero over the next half; while the tilt slews in at rate
+    r it adds the vertical thrust A ∫ (cos(r t) - cos θ) dt = A (sin θ - θ cos θ) / r that the plan's mean lacks."""
+    A, theta, omega, dt = 12.0, math.radians(20.0), 2.0, 0.002
+    a = np.array([0.0, 0.0, A * math.cos(theta)])
+    half = math.pi / omega
+    plan = _constant_plan(a, A, 4.0 * half)
+    r = ConingRealiser(omega, lead_s=0.0, tilt_rate_rad_s=1e6)
+    sw = r.predict_swing(plan, 0.0, dt, np.array([0.0, half, 2.0 * half]), np.array([0.0, 0.0, 1.0]), 0.0)
+    assert np.linalg.norm(sw[0, :2]) == pytest.approx(2.0 * A * math.sin(theta) / omega, rel=0.02)
+    assert np.linalg.norm(sw[0, :2] + sw[1, :2]) < 0.02 * np.linalg.norm(sw[0, :2])
+    assert abs(sw[0, 2]) < 1e-6 and abs(sw[1, 2]) < 1e-6
+    assert not r.active  # the prediction leaves the realiser as it was
+    rate = 1.0
+    slow = ConingRealiser(omega, lead_s=0.0, tilt_rate_rad_s=rate)
+    sw = slow.predict_swing(plan, 0.0, dt, np.array([0.0, 2.0 * half]), np.array([0.0, 0.0, 1.0]), 0.0)
+    expect = A * (math.sin(theta) - theta * math.cos(theta)) / rate
+    assert sw[0, 2] == pytest.approx(expect, rel=0.03)
+
+
+def test_a_plan_nulls_the_swing_it_is_told_of():
+    """The swing enters the dynamics: told of a horizontal velocity the thrust will add over the burn, the plan's
+    means cancel it and still end at rest horizontally."""
+    m = _model()
+    opt = LandingOptimizer(m, TrajectoryConfig(max_tilt_rad=math.radians(30.0)))
+    p0, v0 = np.array([0.0, 0.0, 20.0]), np.array([0.0, 0.0, -13.0])
+    base = opt.solve(0.0, 0.0, p0, v0, np.array([0.0, 0.0, 1.0]))
+
+    def swing(tn):
+        out = np.zeros((len(tn) - 1, 3))
+        out[: len(out) // 2, 0] = 1.5 / (len(out) // 2)  # +1.5 m/s east over the first half of the burn
+        return out
+
+    told = opt.solve(0.0, 0.0, p0, v0, np.array([0.0, 0.0, 1.0]), swing=swing)
+    assert base.ok and told.ok
+    assert abs(told.v_n[-1, 0]) < 0.05
+    dv_mean = float(np.sum(np.diff(told.t_s) * told.a_n[:, 0]) - np.sum(np.diff(base.t_s) * base.a_n[:, 0]))
+    assert dv_mean == pytest.approx(-1.5, abs=0.15)

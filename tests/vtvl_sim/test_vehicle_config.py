@@ -278,39 +278,44 @@ def test_fall_closed_forms_against_solve_ivp(cda):
 
 
 def test_reference_vehicle_lifts_off_cleanly(cfg, f15):
-    # the ballasted vehicle (docs/vehicle.md, "Landing trade") is slow off the pad, but clean
+    # the ballasted vehicle (docs/vehicle.md, "Landing trade") is slow off the pad, but clean: the second trade
+    # point (0.97 kg) leaves an average thrust of 1.26 x the liftoff weight and 1.17 x the weight on the last of
+    # the sustain
     m0 = cfg.airframe.dry_mass_kg + 2 * f15.loaded_mass_kg
     a = sizing.ascent(cfg.airframe.dry_mass_kg + f15.loaded_mass_kg, f15)
     assert a.liftoff_mass_kg == pytest.approx(m0)
     assert a.liftoff_time_s < 0.20  # inside the initial ramp, before 2 % of the impulse
     assert f15.impulse(a.liftoff_time_s) < 0.02 * f15.total_impulse_ns
-    assert f15.average_thrust_n / (m0 * G) > 1.3
-    # thrust stays above weight from liftoff to the final tail-off, and above 1.2 x weight after the ramp
+    assert f15.average_thrust_n / (m0 * G) > 1.25
+    # thrust stays above weight from liftoff to the final tail-off, and above 1.15 x weight after the ramp
     ts = np.linspace(a.liftoff_time_s + 1e-3, 3.35, 500)
     w = (cfg.airframe.dry_mass_kg + f15.loaded_mass_kg + f15.mass_kg(ts)) * G
     assert np.all(f15.thrust(ts) > w)
     late = ts > 0.3
-    assert np.all(f15.thrust(ts[late]) > 1.2 * w[late])
+    assert np.all(f15.thrust(ts[late]) > 1.15 * w[late])
 
 
 def test_reference_vehicle_landing_burn_about_cancels_the_fall(cfg, f15, aero):
-    # the landing trade: the ballast makes the landing burn about cancel the fall from the 1-D apogee (a small
-    # surplus with drag, a shortfall in vacuum); the 3-D flight's tilted climb and coast tumble lower the apogee
-    # and add the surplus the coning sheds
+    # the landing trade: the ballast makes the landing burn about cancel the fall from the 1-D apogee. The reference
+    # sits a little on the shortfall side in 1-D (-0.5 m/s with drag): the campaign lands most where the 1-D surplus
+    # is -1.5 to 0 m/s, because the 3-D coast tumbles and falls with more drag than the 1-D tail-first model
+    # (docs/guidance.md, "What decides a landing")
     d = cfg.landing_motor.ignition_delay_s
     vac = sizing.feasibility(cfg.airframe.dry_mass_kg, f15, f15, d)
-    assert not vac.feasible and -1.5 < vac.delta_v_surplus_m_s < 0.0
     drag = sizing.feasibility(cfg.airframe.dry_mass_kg, f15, f15, d, aero, aero)
-    assert drag.feasible and 0.0 < drag.delta_v_surplus_m_s < 1.0 and math.degrees(drag.tilt_rad) < 10.0
-    assert 0.0 < drag.apogee_margin_m < 5.0 and 30.0 < drag.ascent.apogee_m < 40.0
-    # the constant-tilt solution really lands: a forward burn with k from the actual fall speed ends at rest
+    assert not vac.feasible and vac.delta_v_surplus_m_s < drag.delta_v_surplus_m_s
+    assert not drag.feasible and -1.0 < drag.delta_v_surplus_m_s < 0.0
+    assert -2.0 < drag.apogee_margin_m < 0.0 and 25.0 < drag.ascent.apogee_m < 35.0
+    # the vertical solution really lands: a forward burn from its ignition state ends at rest on the ground
     other = cfg.airframe.dry_mass_kg + f15.casing_mass_kg
-    v_ign = sizing.fall_speed_at(drag.landing_mass_kg, drag.ascent.apogee_m, drag.ignition_height_m, aero)
-    assert v_ign == pytest.approx(drag.ignition_speed_m_s, rel=1e-7)
-    r = sizing.landing_burn(other, f15, -v_ign, aero, k=drag.up_fraction, h0_m=drag.ignition_height_m)
+    vert = drag.vertical
+    r = sizing.landing_burn(other, f15, -vert.ignition_speed_m_s, aero, k=1.0, h0_m=vert.ignition_height_m)
     assert r.final_velocity_m_s == pytest.approx(0.0, abs=1e-5)
-    assert drag.ignition_height_m + r.height_change_m == pytest.approx(0.0, abs=1e-4)
-    # with drag: falling on from the command state for the delay reaches the ignition state
+    assert vert.ignition_height_m + r.height_change_m == pytest.approx(0.0, abs=1e-4)
+    # the shortfall is the fall's speed at that height beyond the vertical burn's ignition speed
+    v_arr = sizing.fall_speed_at(drag.landing_mass_kg, drag.ascent.apogee_m, vert.ignition_height_m, aero)
+    assert v_arr - vert.ignition_speed_m_s == pytest.approx(-drag.delta_v_surplus_m_s, rel=1e-9)
+    # with drag: falling on from the command state for the delay reaches the ignition height at the fall's speed
     m = drag.landing_mass_kg
     sol = solve_ivp(
         lambda t, y: [y[1], -G + aero.force_n(y[1], y[0]) / m],
@@ -319,8 +324,8 @@ def test_reference_vehicle_landing_burn_about_cancels_the_fall(cfg, f15, aero):
         rtol=1e-11,
         atol=1e-11,
     )
-    assert sol.y[0, -1] == pytest.approx(drag.ignition_height_m, abs=1e-6)
-    assert -sol.y[1, -1] == pytest.approx(drag.ignition_speed_m_s, abs=1e-6)
+    assert sol.y[0, -1] == pytest.approx(vert.ignition_height_m, abs=1e-6)
+    assert -sol.y[1, -1] == pytest.approx(v_arr, abs=1e-6)
     assert drag.command_height_m < drag.ascent.apogee_m
 
 
@@ -330,14 +335,16 @@ def _scaled(motor, s):
 
 
 def test_reference_vehicle_motor_dispersion_is_the_limit(cfg, f15, aero):
-    # the documented limitation of the trade: in 1-D a 2 % weak landing motor is a shortfall even with drag, a
-    # 2 % strong one a surplus to shed by coning (docs/vehicle.md); the fire instant must hedge between them
+    # the documented limitation of the trade: in 1-D a 2 % weak landing motor is a larger shortfall, a 2 % strong
+    # one a surplus to shed by coning (docs/vehicle.md); the fire instant must hedge between them
     d = cfg.landing_motor.ignition_delay_s
     md = cfg.airframe.dry_mass_kg
     weak = sizing.feasibility(md, f15, _scaled(f15, 0.98), d, aero, aero)
     assert not weak.feasible and weak.delta_v_surplus_m_s < 0.0
     strong = sizing.feasibility(md, f15, _scaled(f15, 1.02), d, aero, aero)
-    assert strong.feasible and 1.0 < strong.delta_v_surplus_m_s < 2.0 and math.degrees(strong.tilt_rad) < 20.0
+    assert strong.feasible and 0.0 < strong.delta_v_surplus_m_s < 1.0 and math.degrees(strong.tilt_rad) < 15.0
+    nominal = sizing.feasibility(md, f15, f15, d, aero, aero)
+    assert weak.delta_v_surplus_m_s < nominal.delta_v_surplus_m_s < strong.delta_v_surplus_m_s
     assert sizing.scaled_motor(f15, 1.1).total_impulse_ns == pytest.approx(
         _scaled(f15, 1.1).total_impulse_ns, rel=1e-12
     )
@@ -360,7 +367,7 @@ def test_aero_drag_is_the_plants_axial_force(cfg, aero):
 
     atm = cfg.atmosphere
     assert aero.base_altitude_m == pytest.approx(
-        atm.pad_altitude_m + 0.2200, abs=1e-4
+        atm.pad_altitude_m + 0.2215, abs=1e-4
     )  # CG on the pad (docs/vehicle.md)
     for v, h in [(30.0, 0.0), (12.0, 80.0), (-25.0, 60.0), (-45.0, 5.0)]:
         alt = aero.base_altitude_m + h  # pad altitude + CG on the pad + height
@@ -405,8 +412,10 @@ def test_numerical_fall_and_burn_paths_match_closed_forms(cfg, f15):
     a = sizing.landing_ignition(other, f15, num, k=0.85)
     b = sizing.landing_ignition(other, f15, cda, k=0.85)
     assert a == b  # a float CdA and any constant-CdA object take the same (backward-integration) path
-    fa = sizing.feasibility(cfg.airframe.dry_mass_kg, f15, f15, 0.1, _PlainQuadratic(0.5 * _area(cfg)), num)
-    fb = sizing.feasibility(cfg.airframe.dry_mass_kg, f15, f15, 0.1, 0.5 * _area(cfg), cda)
+    # a vehicle with a surplus, so both paths solve for the tilt
+    fa = sizing.feasibility(0.85, f15, f15, 0.1, _PlainQuadratic(0.5 * _area(cfg)), num)
+    fb = sizing.feasibility(0.85, f15, f15, 0.1, 0.5 * _area(cfg), cda)
+    assert fa.feasible and fb.feasible
     assert fa.up_fraction == pytest.approx(fb.up_fraction, rel=1e-7)
     assert fa.required_apogee_m == pytest.approx(fb.required_apogee_m, rel=1e-7)
     assert fa.command_height_m == pytest.approx(fb.command_height_m, abs=1e-5)

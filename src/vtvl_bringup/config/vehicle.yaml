@@ -1,7 +1,8 @@
 # Reference vehicle of the VTVL SIL: ROS 2 parameters of node vtvl_sim (schema: vtvl_common/vehicle/config.py).
 # Every key is listed; each comment gives [unit] valid range: meaning. docs/vehicle.md explains the numbers
-# (dry mass 0.92 kg with 0.37 kg of landing ballast, two Estes F15: 1-D apogee 33 m with drag, a landing-burn dv
-# surplus of 0.4 m/s before the coast tumble; the landing trade in docs/vehicle.md).
+# (dry mass 0.97 kg with 0.42 kg of landing ballast, two Estes F15: 1-D apogee 28 m with drag and a landing-burn dv
+# shortfall of 0.5 m/s, which the tumbling coast's extra drag turns into a small surplus; the landing trade in
+# docs/vehicle.md).
 # Geometry positions are metres from the tail (aft end of the body tube, where the legs touch), toward the nose.
 vtvl_sim:
   ros__parameters:
@@ -12,10 +13,10 @@ vtvl_sim:
       nose_shape: "ogive"                            # [-] one of ogive|conical|ellipsoid: nose cone shape
       surface_roughness_m: 2.0e-05                   # [m] [0, 0.001]: equivalent sand-grain roughness of the skin (skin friction)
       tail_first_base_lift_factor: 1.0               # [-] [0, 1]: fraction of slender-body lift the flat base develops when leading (tail-first); decides tail-first stability (docs/aero.md)
-      dry_mass_kg: 0.92                              # [kg] (0.01, 100]: mass of the airframe, avionics, gimbal, wheel, legs and ballast, without motors
+      dry_mass_kg: 0.97                              # [kg] (0.01, 100]: mass of the airframe, avionics, gimbal, wheel, legs and ballast, without motors
       dry_cg_from_tail_m: 0.255                      # [m] [0, 10]: centre of mass of the dry airframe, from the tail
-      dry_inertia_transverse_kg_m2: 0.02105          # [kg*m^2] (0, 100]: dry moment of inertia about a transverse (x or y) axis through the dry CG
-      dry_inertia_axial_kg_m2: 0.000529              # [kg*m^2] (0, 10]: dry moment of inertia about the centre line (z)
+      dry_inertia_transverse_kg_m2: 0.02109          # [kg*m^2] (0, 100]: dry moment of inertia about a transverse (x or y) axis through the dry CG
+      dry_inertia_axial_kg_m2: 0.000535              # [kg*m^2] (0, 10]: dry moment of inertia about the centre line (z)
     ascent_motor:
       eng_file: "motors/Estes_F15.eng"               # [-]: RASP .eng thrust curve (relative to the config file's folder)
       aft_end_from_tail_m: 0.005                     # [m] [-0.5, 10]: position of the motor's nozzle end, from the tail

@@ -19,6 +19,7 @@ axis is left where it is (the shortest rotation from the current attitude).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -331,6 +332,14 @@ class Guidance:
         if burning and valid and self.cfg.scheme == "trajectory":
             self._update_disturbance(t, q, imu, feet)
             if self.plan is None or self._k % self.cfg.trajectory.replan_ticks == 0:
+                t_replan = time.perf_counter()
+                swing = None
+                if self.cfg.trajectory.cone_feedforward and self.plan is not None and self.plan.ok:
+                    prev, lead = self.plan, self.cfg.trajectory.plan_lead_s
+
+                    def swing(tn, prev=prev, lead=lead, t=t, axis=axis):
+                        return self.realiser.predict_swing(prev, t, self.tick_s, tn, axis, lead)
+
                 new = self.opt.solve(
                     t,
                     t_ig,
@@ -341,11 +350,13 @@ class Guidance:
                     pad_xy=self._pad(),
                     warm=self.plan,
                     disturbance_n=self.disturbance_n,
+                    swing=swing,
                 )
                 self.plan_log.append(
                     {
                         "t_s": t,
                         "solve_s": new.solve_s,
+                        "replan_s": time.perf_counter() - t_replan,
                         "cost": new.cost,
                         "touchdown_speed_m_s": new.touchdown_speed_m_s,
                         "scale": self.thrust.scale,

@@ -49,6 +49,7 @@ coming tick) is at least as good as every later candidate in the worst case over
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 import warnings
@@ -260,6 +261,7 @@ class LandingOptimizer:
         pad_xy=(0.0, 0.0),
         warm: BurnPlan | None = None,
         disturbance_n=(0.0, 0.0, 0.0),
+        swing=None,
     ) -> BurnPlan:
         """Plan the rest of the burn from the state ``(p0, v0)`` at ``t_now_s`` (``t_now_s >= t_ignition_s``; for a
         start before ignition, coast to it first with :func:`coast`).
@@ -312,8 +314,9 @@ class LandingOptimizer:
         P["invA"].value = 1.0 / A
         P["zmin"].value = zmin
         P["dt"].value = dt
-        P["dw"].value = dt[:, None] * w0
-        P["dp"].value = 0.5 * (dt * dt)[:, None] * w0
+        sw = np.zeros((n, 3)) if swing is None else np.asarray(swing(tn), dtype=float)
+        P["dw"].value = dt[:, None] * w0 + sw
+        P["dp"].value = 0.5 * (dt * dt)[:, None] * w0 + 0.5 * dt[:, None] * sw
         P["Cv"].value = dt[:, None] * (1.0 + coef)
         P["Cp"].value = 0.5 * (dt * dt * hold)[:, None] * (1.0 + coef)
         dt_mid = 0.5 * (dt[1:] + dt[:-1]) if n > 1 else dt
@@ -408,6 +411,32 @@ class ConingRealiser:
     def reset(self) -> None:
         self.active = False
         self._last_cmd_phi = None
+
+    def predict_swing(
+        self, plan: BurnPlan, t0_s: float, dt_s: float, tn: np.ndarray, axis_n: np.ndarray, lead_s: float
+    ) -> np.ndarray:
+        """The velocity (len(tn) - 1, 3) the realised thrust adds to ``plan``'s means over each interval of ``tn``:
+        this law run forward from its present state, tick by tick, with the attitude loop following. A cone swings
+        the horizontal velocity by up to ``2 A sin(tilt) / rate`` about the mean's, and its tilt lags the plan's
+        while it slews; a plan of means is blind to both."""
+        sim = copy.copy(self)
+        sim.lag = 0.0
+        out = np.zeros((len(tn) - 1, 3))
+        axis = np.asarray(axis_n, dtype=float)
+        t = t0_s
+        while t < tn[-1] - 1e-9:
+            a, a_max = plan.accel_at(t + 0.5 * dt_s + lead_s)
+            u, _ud, _tilt, _rho = sim.direction(a, a_max, dt_s, axis)
+            if sim.active:  # the loop follows the sweep itself, not the lead it is commanded with
+                st = math.sin(sim.tilt)
+                real = np.array([st * math.cos(sim.phi), st * math.sin(sim.phi), math.cos(sim.tilt)])
+            else:
+                real = u
+            k = int(np.clip(np.searchsorted(tn, t + 0.5 * dt_s, side="right") - 1, 0, len(out) - 1))
+            out[k] += dt_s * (a_max * real - a)
+            axis = u
+            t += dt_s
+        return out
 
     def direction(
         self, a: np.ndarray, a_max: float, dt_s: float, current_axis: np.ndarray

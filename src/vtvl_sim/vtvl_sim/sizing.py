@@ -728,7 +728,7 @@ def combine(parts: list[Part], name: str = "total") -> Part:
 
 #: aft end of the landing ballast: its centre on the CG of the other dry parts (0.2548 m), so the ballast adds
 #: mass without moving the dry CG
-_BALLAST_Z0_M = 0.23185
+_BALLAST_Z0_M = 0.22865
 
 
 def reference_dry_parts() -> list[Part]:
@@ -751,7 +751,7 @@ def reference_dry_parts() -> list[Part]:
         # the landing trade (docs/vehicle.md, "Landing trade"): ballast so the landing motor's impulse about
         # cancels the fall from apogee (a Δv surplus the coning can shed), centred on the unballasted dry CG
         solid_cylinder(
-            "landing ballast: lead slug, 30 mm x 46 mm, on the centre line", 0.370, _BALLAST_Z0_M, 0.046, 0.015
+            "landing ballast: lead slug, 30 mm x 52 mm, on the centre line", 0.420, _BALLAST_Z0_M, 0.0524, 0.015
         ),
     ]
 
@@ -772,7 +772,7 @@ def scaled_motor(motor: EngMotor, factor: float) -> EngMotor:
     return dataclasses.replace(motor, thrust_n=f, cum_impulse_ns=cumulative_impulse(motor.time_s, f))
 
 
-TRADE_DRY_MASSES_KG = (0.40, 0.45, 0.50, 0.55, 0.60, 0.65, 0.70, 0.80, 0.85, 0.88, 0.92, 0.95)
+TRADE_DRY_MASSES_KG = (0.40, 0.45, 0.50, 0.55, 0.60, 0.65, 0.70, 0.80, 0.85, 0.88, 0.92, 0.95, 0.97, 1.00)
 """Dry masses of the trade table of ``docs/vehicle.md``, kg."""
 
 

@@ -182,7 +182,8 @@ def run_one(spec: MissionSpec) -> dict[str, Any]:
     s = res.summary
     end = next((e["values"] for e in s["events"] if e["name"] == vd.END_EVENT), {})
     g = cl.guidance
-    solve_ms = [p["solve_s"] * 1e3 for p in g.plan_log] if g is not None else []
+    # per replan: the cone's swing predicted and the program solved (what the 50 Hz budget must hold)
+    solve_ms = [p["replan_s"] * 1e3 for p in g.plan_log] if g is not None else []
     return {
         "seed": spec.seed,
         "verdict": end.get("verdict", "unknown"),

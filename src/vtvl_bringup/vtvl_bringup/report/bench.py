@@ -90,22 +90,27 @@ def graph_rtf(controller: str = "none", record: bool = True, repeat: int = 3, na
     }
 
 
-def guidance_bench(scheme: str = "trajectory", nav: str = "riekf", seed: int = 0, dry_mass_kg: float = 0.92) -> dict:
-    """One nominal guided mission in process (pad to rest): the landing-burn replan's solve time (p50/p99/max,
-    ms), the fire decision's time per descent tick, and the whole flight's real-time factor. The optimiser's
-    one-off set-up (Guidance.warm_up, as the node does before it publishes) is excluded."""
+def guidance_bench(
+    scheme: str = "trajectory", nav: str = "riekf", seed: int = 0, dry_mass_kg: float | None = None
+) -> dict:
+    """One nominal guided mission in process (pad to rest): the landing-burn replan's time (the cone's swing
+    predicted and the program solved; p50/p99/max, ms), the fire decision's time per descent tick, and the whole
+    flight's real-time factor. The optimiser's one-off set-up (Guidance.warm_up, as the node does before it
+    publishes) is excluded."""
     from vtvl_bringup.campaign.runner import ClosedLoop, run_in_process
     from vtvl_common.params import from_flat, load_params_file
 
     flat = load_params_file(paths.default_vehicle_config(), "vtvl_sim")
-    flat["airframe.dry_mass_kg"] = dry_mass_kg
+    if dry_mass_kg is not None:  # a trade point; None: the reference vehicle
+        flat["airframe.dry_mass_kg"] = dry_mass_kg
     v = from_flat(VehicleConfig, flat, source="bench")
     cl = ClosedLoop(v, nav, "lqr_d_td", config_dir=paths.config_dir(), guidance=scheme)
     cl.guidance.warm_up()
     t0 = time.perf_counter()
     res = run_in_process(v, seed, cl, config_dir=paths.config_dir())
     wall = time.perf_counter() - t0
-    solve = np.array([p["solve_s"] * 1e3 for p in cl.guidance.plan_log]) if cl.guidance.plan_log else np.zeros(1)
+    # a whole replan: the cone's swing predicted, the parameters set and the program solved
+    solve = np.array([p["replan_s"] * 1e3 for p in cl.guidance.plan_log]) if cl.guidance.plan_log else np.zeros(1)
     return {
         "replans": len(cl.guidance.plan_log),
         "p50_ms": float(np.percentile(solve, 50)),

@@ -42,7 +42,7 @@ class AirframeConfig:
         "decides tail-first stability (docs/aero.md)",
     )
     dry_mass_kg: float = spec(
-        0.92,
+        0.97,
         "kg",
         0.01,
         100.0,
@@ -51,7 +51,7 @@ class AirframeConfig:
     )
     dry_cg_from_tail_m: float = spec(0.255, "m", 0.0, 10.0, "centre of mass of the dry airframe, from the tail")
     dry_inertia_transverse_kg_m2: float = spec(
-        0.02105,
+        0.02109,
         "kg*m^2",
         0.0,
         100.0,
@@ -59,7 +59,7 @@ class AirframeConfig:
         lo_open=True,
     )
     dry_inertia_axial_kg_m2: float = spec(
-        5.29e-4, "kg*m^2", 0.0, 10.0, "dry moment of inertia about the centre line (z)", lo_open=True
+        5.35e-4, "kg*m^2", 0.0, 10.0, "dry moment of inertia about the centre line (z)", lo_open=True
     )
 
 
