@@ -165,7 +165,10 @@ def test_errors_at_liftoff_are_drawn_from_the_filters_covariance():
         r = C.fly(sc, seed, ("riekf",))
         err = compute_errors(r["est"]["riekf"], r["truth"])
         t_lift, _ = flight_window(r["truth"], r["events"])
-        k0 = int(np.flatnonzero(err.t_s > t_lift)[0])
+        # the first ticks the filter flies: after the truth's liftoff and once it has declared its own (a liftoff
+        # just before a tick leaves that tick on the pad, pinned by its zero-velocity pseudo-measurements)
+        mode = np.asarray(r["est"]["riekf"]["mode"])
+        k0 = int(np.flatnonzero((err.t_s > t_lift) & (mode == "flight"))[0])
         P9 = nav_block(r["est"]["riekf"]["P"][k0 : k0 + 5])
         for name, idx in blocks.items():
             e = err.e9[k0 : k0 + 5][:, idx]

@@ -78,11 +78,16 @@ def test_the_1d_surplus_follows_both_motors():
     from vtvl_common.vehicle.motor import load_eng
 
     nom = M.surplus_1d(*_drawn())
-    strong_landing = M.surplus_1d(*_drawn(**{"landing_motor.thrust_scale": 1.02}))
     strong_ascent = M.surplus_1d(*_drawn(**{"ascent_motor.thrust_scale": 1.01}))
     weak_ascent = M.surplus_1d(*_drawn(**{"ascent_motor.thrust_scale": 0.98}))
     assert strong_ascent < nom < weak_ascent
-    v, cdir = _drawn()
+    # the rocket-equation check on a vehicle with a surplus either way (below zero the figure is a shortfall of
+    # arrival speed, another measure)
+    light = {"airframe.dry_mass_kg": 0.85}
+    nom = M.surplus_1d(*_drawn(**light))
+    strong_landing = M.surplus_1d(*_drawn(**light, **{"landing_motor.thrust_scale": 1.02}))
+    assert 0.0 < nom < strong_landing
+    v, cdir = _drawn(**light)
     lan = load_eng(cdir / v.landing_motor.eng_file)
     asc = load_eng(cdir / v.ascent_motor.eng_file)
     m0 = v.airframe.dry_mass_kg + asc.casing_mass_kg + lan.loaded_mass_kg

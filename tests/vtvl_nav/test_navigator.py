@@ -39,6 +39,13 @@ def _errors(flight, states):
     return e
 
 
+def _saturated_samples(ticks) -> int:
+    """IMU samples of the data with an accelerometer axis at the range (the crash at the end of a ballistic
+    flight): an independent count of what the navigator must report as clipped."""
+    r = CFG.imu.accel_range_m_s2
+    return sum(bool(np.any(np.abs(s.accel_m_s2) >= r)) for tk in ticks for s in tk.imu)
+
+
 def _tick_index(flight, t):
     return int(np.searchsorted(flight.t_s, t))
 
@@ -61,7 +68,11 @@ def test_default_flight_meets_the_accuracy_targets_with_a_healthy_covariance():
     assert np.sqrt(np.mean(att**2)) <= 0.5 and att.max() <= 1.5
     assert np.sqrt(np.mean(e[:, 2] ** 2)) <= 0.5
     assert np.sqrt(np.mean(e[:, 5] ** 2)) <= 0.3
-    assert sum(states[-1].counters.values()) == 0  # clean data: nothing rejected or gated
+    # clean data: nothing rejected or gated; the only samples counted are those the flight itself saturates
+    # (the ballistic flight strikes the ground at ~20 m/s)
+    c = dict(states[-1].counters)
+    assert c.pop("imu_clipped") == _saturated_samples(fl.ticks)
+    assert sum(c.values()) == 0
 
 
 def test_liftoff_is_detected_from_the_data_within_a_few_samples():
@@ -138,7 +149,7 @@ def test_clipped_and_stale_imu_samples_are_counted():
     stale = ImuSample(tk.imu[1].t_s, tk.imu[1].gyro_rad_s, tk.imu[1].accel_m_s2)
     ticks = _with(fl.ticks, k, imu=[clipped, tk.imu[1], stale, *tk.imu[2:]])
     _, states = _run(ticks)
-    assert states[-1].counters["imu_clipped"] == 1
+    assert states[-1].counters["imu_clipped"] == 1 + _saturated_samples(fl.ticks)
     assert states[-1].counters["imu_stale"] == 1
 
 

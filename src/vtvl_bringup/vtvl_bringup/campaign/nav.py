@@ -34,6 +34,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import multiprocessing
 import os
 from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
@@ -288,6 +289,10 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
 
 
 # -- executors ------------------------------------------------------------------------------------------------
+#: environment of the local campaign workers (the one Dask's nanny gives its workers)
+WORKER_ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+
+
 def make_executor(workers: int | None = None, scheduler: str | None = None) -> tuple[Executor, Any]:
     """``(executor, closer)``: a process pool of ``workers`` processes, or a Dask distributed executor on the
     cluster at ``scheduler`` (``"local"``: a local cluster of ``workers`` processes). ``closer()`` releases it."""
@@ -308,7 +313,13 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> t
                 cluster.close()
 
         return client.get_executor(pure=False), close
-    ex = ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1)
+    # the workers' BLAS single-threaded, as Dask's nanny makes its workers (distributed.nanny.pre-spawn-environ):
+    # a multi-threaded BLAS sums in another order, and the same run then differs from a Dask worker's in the last
+    # bits. Fresh (spawned) interpreters read the variables when they load numpy; this process is not affected.
+    os.environ.update(WORKER_ENV)
+    ex = ProcessPoolExecutor(
+        max_workers=workers or os.cpu_count() or 1, mp_context=multiprocessing.get_context("spawn")
+    )
     return ex, lambda: ex.shutdown(wait=True)
 
 
