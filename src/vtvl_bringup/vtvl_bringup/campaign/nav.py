@@ -34,7 +34,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import multiprocessing
 import os
 from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
@@ -289,8 +288,8 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
 
 
 # -- executors ------------------------------------------------------------------------------------------------
-#: environment of the local campaign workers (the one Dask's nanny gives its workers)
-WORKER_ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+#: the variables Dask's nanny sets to make a worker's BLAS single-threaded (left out of a local cluster's workers)
+BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
 
 
 def make_executor(workers: int | None = None, scheduler: str | None = None) -> tuple[Executor, Any]:
@@ -302,7 +301,16 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> t
         except ImportError as exc:  # pragma: no cover - depends on the environment
             raise RuntimeError("--scheduler needs dask and distributed (pip install dask distributed)") from exc
         if scheduler == "local":
-            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True)
+            import dask
+
+            # Dask's nanny makes its workers' BLAS single-threaded (distributed.nanny.pre-spawn-environ); a
+            # multi-threaded BLAS sums in another order, so a run would differ in its last bits from the same run
+            # in a local process, in this process or in the graph. Keep the default threading, as they do.
+            environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}))
+            for k in BLAS_THREAD_VARIABLES:
+                environ.pop(k, None)
+            with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+                cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True)
             client = Client(cluster)
         else:
             cluster, client = None, Client(scheduler)
@@ -313,13 +321,7 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> t
                 cluster.close()
 
         return client.get_executor(pure=False), close
-    # the workers' BLAS single-threaded, as Dask's nanny makes its workers (distributed.nanny.pre-spawn-environ):
-    # a multi-threaded BLAS sums in another order, and the same run then differs from a Dask worker's in the last
-    # bits. Fresh (spawned) interpreters read the variables when they load numpy; this process is not affected.
-    os.environ.update(WORKER_ENV)
-    ex = ProcessPoolExecutor(
-        max_workers=workers or os.cpu_count() or 1, mp_context=multiprocessing.get_context("spawn")
-    )
+    ex = ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1)
     return ex, lambda: ex.shutdown(wait=True)
 
 
