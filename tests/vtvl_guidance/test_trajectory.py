@@ -104,6 +104,31 @@ def test_aero_tilt_model_matches_the_plant_aero_at_small_tilt():
         assert abs(f[0] - pred[0]) < 0.3 * abs(f[0])
 
 
+def test_the_guidance_aero_force_is_the_plants_in_any_roll():
+    """The compiled point-mass aerodynamics equal the plant's own force for a body frame built independently
+    (scipy rotation taking e_z to the axis, then any roll about it: the airframe is axisymmetric), including an
+    airflow along the axis (no crossflow direction) and an axis along e_x (the first fallback perpendicular)."""
+    from scipy.spatial.transform import Rotation
+
+    from vtvl_common.atmosphere import isa
+    from vtvl_common.vehicle.aero import aero_forces_moments
+
+    m = _model()
+    at = m.vehicle.atmosphere
+    rng = np.random.default_rng(7)
+    cases = [(rng.normal(size=3) * 12.0, rng.normal(size=3)) for _ in range(40)]
+    cases += [(np.array([0.0, 0.0, -20.0]), np.array([0.0, 0.0, 1.0])), (np.array([3.0, 0, 0]), np.array([1.0, 0, 0]))]
+    for v, axis in cases:
+        z = axis / np.linalg.norm(axis)
+        base, _ = Rotation.align_vectors([z], [[0.0, 0.0, 1.0]])
+        _t, _p, rho, a_snd, mu = isa(at.pad_altitude_m + 15.0, at.sea_level_pressure_pa, at.sea_level_temperature_k)
+        for roll in (0.0, 1.1, -2.5):
+            r_bn = (base * Rotation.from_rotvec([0.0, 0.0, roll])).as_matrix()  # body -> n
+            assert np.allclose(r_bn[:, 2], z)
+            f_b, _m = aero_forces_moments(r_bn.T @ v, np.zeros(3), rho, a_snd, mu, 0.25, m._aero)
+            np.testing.assert_allclose(m.aero_force_n(v, axis, 15.0, 0.25), r_bn @ f_b, rtol=1e-9, atol=1e-10)
+
+
 @pytest.mark.parametrize("rho", [0.0, 0.4, 0.8])
 def test_coning_realises_the_mean_thrust(rho):
     """The realiser's instantaneous direction, averaged over its sweep, has the planned mean a / A: vertical
@@ -201,7 +226,7 @@ def test_a_plan_nulls_the_swing_it_is_told_of():
     p0, v0 = np.array([0.0, 0.0, 20.0]), np.array([0.0, 0.0, -13.0])
     base = opt.solve(0.0, 0.0, p0, v0, np.array([0.0, 0.0, 1.0]))
 
-    def swing(tn):
+    def swing(tn, _A):
         out = np.zeros((len(tn) - 1, 3))
         out[: len(out) // 2, 0] = 1.5 / (len(out) // 2)  # +1.5 m/s east over the first half of the burn
         return out

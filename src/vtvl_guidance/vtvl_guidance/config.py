@@ -80,6 +80,22 @@ class TrajectorySection:
     cone_feedforward: bool = spec(
         True, "-", doc="the plans see the cone's predicted swing (and tilt slew) per interval, not only its mean"
     )
+    slew_model: bool = spec(
+        False,
+        "-",
+        doc="the plans and the fire decision see the attitude loop turn the axis from where it points (rate and"
+        " gimbal authority) instead of pointing the thrust at will",
+    )
+    slew_fire: bool = spec(
+        False,
+        "-",
+        doc="the fire decision's expected costs see the slew too (off: a greedy now-or-next-ticks choice then fires"
+        " early into a tumble)",
+    )
+    slew_natural_frequency_rad_s: float = spec(
+        10.0, "rad/s", 0.5, 100.0, "the attitude loop as the slew model sees it: natural frequency"
+    )
+    slew_damping: float = spec(0.8, "-", 0.05, 5.0, "the attitude loop as the slew model sees it: damping ratio")
     disturbance_time_s: float = spec(
         0.0, "s", 0.0, 10.0, "time constant of the measured vertical-acceleration error fed to the plans (0: off)"
     )

@@ -29,7 +29,7 @@ from vtvl_common.quaternion import mul, rotate, rotate_inv, shortest_arc
 from .config import GuidanceConfig
 from .model import G, GuidanceModel
 from .phases import PhaseMachine
-from .trajectory import BurnPlan, ConingRealiser, LandingOptimizer, coast
+from .trajectory import AxisFollower, BurnPlan, ConingRealiser, LandingOptimizer, coast
 
 __all__ = ["NavEstimate", "GuidanceOutput", "ThrustEstimator", "Guidance"]
 
@@ -221,14 +221,49 @@ class Guidance:
         return d
 
     def _cost(
-        self, t_now: float, t_fire: float, nav: NavEstimate, axis: np.ndarray, scale: float, delay_error_s: float = 0.0
+        self,
+        t_now: float,
+        t_fire: float,
+        nav: NavEstimate,
+        axis: np.ndarray,
+        scale: float,
+        delay_error_s: float = 0.0,
+        slew: bool = False,
     ) -> float:
         """Cost of a landing burn fired at ``t_fire`` with a motor of impulse ``scale`` whose ignition comes
-        ``delay_error_s`` later than nominal (coast, then one solve)."""
+        ``delay_error_s`` later than nominal (coast, then one solve); with ``slew``, the axis turns from its
+        present attitude and rate (:class:`AxisFollower`) instead of pointing where the plan wants at once."""
         t_ig = t_fire + self.model.ignition_delay_s + delay_error_s
         p, v = coast(self.model, nav.p_n, nav.v_n, axis, t_ig - t_now)
-        plan = self.opt.solve(t_ig, t_ig, p, v, axis, scale=scale, pad_xy=self._pad())
+        swing = None
+        if slew:
+            # the axis turns freely at its present rate until the motor lights, then the loop rights it
+            fol = self._follower(nav, axis)
+            span = t_ig - t_now
+            n_free = max(1, math.ceil(span / self.tick_s - 1e-9)) if span > 0.0 else 0
+            for _ in range(n_free):
+                fol.step(fol.r, (0.0, 0.0, 0.0), 0.0, span / n_free)
+            axis = np.array(fol.r)
+            swing = self._upright_swing(t_ig, fol, scale, t_ig)
+        plan = self.opt.solve(t_ig, t_ig, p, v, axis, scale=scale, pad_xy=self._pad(), swing=swing)
         return plan.cost
+
+    def _follower(self, nav: NavEstimate, axis: np.ndarray) -> AxisFollower:
+        c = self.cfg.trajectory
+        return AxisFollower(axis, rotate(nav.q_nb, nav.omega_b), c.slew_natural_frequency_rad_s, c.slew_damping)
+
+    def _upright_swing(self, t0: float, fol: AxisFollower, scale: float, t_ig: float):
+        """The swing of a burn whose plan is not known yet: the loop turning the axis upright from ``fol``."""
+        m_ = self.model
+
+        def swing(tn, A, t0=t0, fol=fol, scale=scale, t_ig=t_ig):
+            n = len(tn) - 1
+            up = BurnPlan(tn, tn, tn, np.column_stack([np.zeros(n), np.zeros(n), A]), A, 0.0, 0.0, "optimal", 0.0)
+            return self.realiser.predict_swing(
+                up, t0, self.tick_s, tn, np.array(fol.r), 0.0, fol, lambda t: m_.turn_authority(t - t_ig, scale)
+            )
+
+        return swing
 
     def _expected_cost(self, t_now: float, t_fire: float, nav: NavEstimate, axis: np.ndarray) -> float:
         """Expected cost over the motor's impulse (normal, σ: 3-point Gauss-Hermite) and its ignition delay
@@ -238,7 +273,7 @@ class Guidance:
         scales = _GH if sig > 0.0 else ((0.0, 1.0),)
         delays = _GL if dl > 0.0 else ((0.0, 1.0),)
         return sum(
-            ws * wd * self._cost(t_now, t_fire, nav, axis, 1.0 + ks * sig, kd * dl)
+            ws * wd * self._cost(t_now, t_fire, nav, axis, 1.0 + ks * sig, kd * dl, slew=c.slew_fire)
             for ks, ws in scales
             for kd, wd in delays
         )
@@ -283,7 +318,9 @@ class Guidance:
         info = {"cost_now": j_now, "cost_next": j_next}
         # far from the window (the nominal motor would stop well above the ground either way) the nominal cost
         # alone says wait; near it, every comparison is of the expected cost over the motor's scatter (a weak
-        # motor fired at the nominal optimum lands short: the robust instant is earlier)
+        # motor fired at the nominal optimum lands short: the robust instant is earlier), and of the burn lit at the
+        # attitude the tumble will have then (the window is found without it: near apogee every later instant
+        # looks worse to a vehicle turning away from upright, and would fire at once)
         if j_next < j_now and j_next > c.expected_cost_window:
             return False, 0.0, info
         offsets = [tick * j / c.fire_candidates for j in range(c.fire_candidates)]
@@ -334,17 +371,32 @@ class Guidance:
             if self.plan is None or self._k % self.cfg.trajectory.replan_ticks == 0:
                 t_replan = time.perf_counter()
                 swing = None
-                if self.cfg.trajectory.cone_feedforward and self.plan is not None and self.plan.ok:
-                    prev, lead = self.plan, self.cfg.trajectory.plan_lead_s
+                tc = self.cfg.trajectory
+                fol = self._follower(nav, axis) if tc.slew_model else None
+                auth = None
+                if fol is not None:
+                    sc = self.thrust.scale
 
-                    def swing(tn, prev=prev, lead=lead, t=t, axis=axis):
-                        return self.realiser.predict_swing(prev, t, self.tick_s, tn, axis, lead)
+                    def auth(tt, sc=sc, t_ig=t_ig):
+                        return self.model.turn_authority(tt - t_ig, sc)
 
+                if tc.cone_feedforward and self.plan is not None and self.plan.ok:
+                    prev, lead = self.plan, tc.plan_lead_s
+
+                    def swing(tn, _A, prev=prev, lead=lead, t=t, axis=axis, fol=fol, auth=auth):
+                        return self.realiser.predict_swing(prev, t, self.tick_s, tn, axis, lead, fol, auth)
+
+                elif fol is not None:
+                    swing = self._upright_swing(t, fol, self.thrust.scale, t_ig)
+
+                p0, v0 = nav.p_n, nav.v_n
+                if t < t_ig:  # lit but not burning yet: the plan starts from the state the motor will light in
+                    p0, v0 = coast(self.model, p0, v0, axis, t_ig - t)
                 new = self.opt.solve(
                     t,
                     t_ig,
-                    nav.p_n,
-                    nav.v_n,
+                    p0,
+                    v0,
                     axis,
                     scale=self.thrust.scale,
                     pad_xy=self._pad(),

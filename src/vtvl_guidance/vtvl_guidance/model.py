@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from vtvl_common.atmosphere import isa
 from vtvl_common.earth import G0_M_S2
@@ -29,6 +30,40 @@ __all__ = ["GuidanceModel", "G"]
 
 G = G0_M_S2
 _UP = np.array([0.0, 0.0, 1.0])
+
+
+@njit(cache=True)
+def _still_air_force_n(vx, vy, vz, zx, zy, zz, h_msl_m, p_sl_pa, t_sl_k, cg_from_tail_m, params):
+    """The plant's aerodynamic force (N, n frame) on a non-rotating body whose z axis is ``(zx, zy, zz)``,
+    moving at ``v`` through still air (see :meth:`GuidanceModel.aero_force_n`); scalar, compiled: guidance calls
+    it thousands of times per replan."""
+    out = np.zeros(3)
+    speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+    if speed < 1e-6:
+        return out
+    nz = math.sqrt(zx * zx + zy * zy + zz * zz)
+    zx, zy, zz = zx / nz, zy / nz, zz / nz
+    # body x: the component of the velocity across the axis (any perpendicular when aligned)
+    d = vx * zx + vy * zy + vz * zz
+    cx, cy, cz = vx - d * zx, vy - d * zy, vz - d * zz
+    n = math.sqrt(cx * cx + cy * cy + cz * cz)
+    if n < 1e-9:
+        cx, cy, cz = 0.0, zz, -zy  # z x e_x
+        if math.sqrt(cx * cx + cy * cy + cz * cz) < 1e-6:
+            cx, cy, cz = -zz, 0.0, zx  # z x e_y
+        n = math.sqrt(cx * cx + cy * cy + cz * cz)
+    xx, xy, xz = cx / n, cy / n, cz / n
+    yx, yy, yz = zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx  # z x x
+    v_b = np.empty(3)
+    v_b[0] = xx * vx + xy * vy + xz * vz
+    v_b[1] = yx * vx + yy * vy + yz * vz
+    v_b[2] = d
+    _t, _p, rho, a_snd, mu = isa(h_msl_m, p_sl_pa, t_sl_k)
+    f_b, _m = aero_forces_moments(v_b, np.zeros(3), rho, a_snd, mu, cg_from_tail_m, params)
+    out[0] = xx * f_b[0] + yx * f_b[1] + zx * f_b[2]
+    out[1] = xy * f_b[0] + yy * f_b[1] + zy * f_b[2]
+    out[2] = xz * f_b[0] + yz * f_b[1] + zz * f_b[2]
+    return out
 
 
 @dataclass
@@ -57,6 +92,8 @@ class GuidanceModel:
         self.feet_radius_m = float(v.legs.tip_radius_m) if v.legs.count > 0 else 0.5 * v.airframe.body_diameter_m
         self.ascent_impulse_ns = float(self.ascent.total_impulse_ns)
         self.landing_burn_s = float(self.landing.burn_time_s) if self.landing is not None else 0.0
+        self._gimbal_sin = math.sin(float(v.gimbal.limit_rad))
+        self._pivot_from_tail_m = float(v.gimbal.pivot_from_tail_m)
 
     @classmethod
     def from_config(cls, vehicle: VehicleConfig, config_dir: str | Path) -> GuidanceModel:
@@ -71,6 +108,17 @@ class GuidanceModel:
         imp_a = self.ascent_impulse_ns if ascent_burnt else 0.0
         m, cg, _it, _ia = mass_properties(imp_a, float(landing_impulse_ns), self._mp)
         return float(m), float(cg)
+
+    def turn_authority(self, tau_s: float, scale: float = 1.0) -> float:
+        """The largest angular acceleration (rad/s²) the gimbal gives the body axis ``tau_s`` after landing ignition:
+        the thrust at the gimbal limit, across the arm from the pivot to the CG, over the transverse inertia (0 while
+        the motor does not burn: the axis then turns freely)."""
+        thrust = float(self.landing_thrust(float(tau_s), scale))
+        if thrust <= 0.0:
+            return 0.0
+        imp = float(self.landing_impulse(max(float(tau_s), 0.0), 1.0))
+        _m, cg, it, _ia = mass_properties(self.ascent_impulse_ns, imp, self._mp)
+        return thrust * self._gimbal_sin * max(float(cg) - self._pivot_from_tail_m, 0.0) / float(it)
 
     def landing_thrust(self, tau_s: float | np.ndarray, scale: float = 1.0) -> np.ndarray:
         """Landing-motor thrust ``tau_s`` after its ignition, N (0 before ignition and after burnout)."""
@@ -111,32 +159,22 @@ class GuidanceModel:
         body frame is built with x in the plane of the axis and the airflow."""
         if not self.aero_on:
             return np.zeros(3)
-        v = np.asarray(v_n, dtype=float)
-        speed = float(np.linalg.norm(v))
-        if speed < 1e-6:
-            return np.zeros(3)
-        z = np.asarray(axis_n, dtype=float)
-        z = z / np.linalg.norm(z)
-        # body x: the component of the velocity across the axis (any perpendicular when aligned)
-        vx = v - np.dot(v, z) * z
-        n = float(np.linalg.norm(vx))
-        if n < 1e-9:
-            x = np.cross(z, [1.0, 0.0, 0.0])
-            if np.linalg.norm(x) < 1e-6:
-                x = np.cross(z, [0.0, 1.0, 0.0])
-            x /= np.linalg.norm(x)
-        else:
-            x = vx / n
-        y = np.cross(z, x)
-        r = np.column_stack([x, y, z])  # body -> n
-        # the vehicle's velocity relative to the (still) air in body axes, as the plant passes it
-        v_air_b = np.ascontiguousarray(r.T @ v)
+        v = v_n
+        z = axis_n
         at = self.vehicle.atmosphere
-        _t, _p, rho, a_snd, mu = isa(
-            at.pad_altitude_m + altitude_m, at.sea_level_pressure_pa, at.sea_level_temperature_k
+        return _still_air_force_n(
+            float(v[0]),
+            float(v[1]),
+            float(v[2]),
+            float(z[0]),
+            float(z[1]),
+            float(z[2]),
+            at.pad_altitude_m + float(altitude_m),
+            at.sea_level_pressure_pa,
+            at.sea_level_temperature_k,
+            float(cg_from_tail_m),
+            self._aero,
         )
-        f_b, _m = aero_forces_moments(v_air_b, np.zeros(3), rho, a_snd, mu, cg_from_tail_m, self._aero)
-        return r @ np.asarray(f_b, dtype=float)
 
     def aero_tilt_model(self, v_n: np.ndarray, altitude_m: float, cg_from_tail_m: float, tilt_rad: float = 0.25):
         """``(f0 (3,), kappa N, lam N)``: the aerodynamic force of a vehicle descending at ``v_n`` with its thrust

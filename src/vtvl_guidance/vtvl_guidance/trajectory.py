@@ -60,6 +60,7 @@ import numpy as np
 from .model import G, GuidanceModel
 
 __all__ = [
+    "AxisFollower",
     "TrajectoryConfig",
     "BurnPlan",
     "LandingOptimizer",
@@ -220,14 +221,13 @@ class LandingOptimizer:
     def _position_hold(self, tau: np.ndarray, dt: np.ndarray, sub: int = 16) -> np.ndarray:
         """Per interval, ``∫ (τ_k+1 - s) T(s) ds / (I_k dt_k / 2)`` (midpoint rule on ``sub`` points): the factor
         by which the thrust's own shape moves the position more or less than its mean held over the interval."""
-        m_ = self.model
+        s = tau[:-1, None] + dt[:, None] * (np.arange(sub) + 0.5) / sub
+        f = np.asarray(self.model.landing_thrust(s), dtype=float)
+        tot = f.sum(axis=1)
+        moment = ((tau[1:, None] - s) * f).sum(axis=1)
+        ok = tot > 1e-9
         out = np.ones(len(dt))
-        for k in range(len(dt)):
-            s = tau[k] + dt[k] * (np.arange(sub) + 0.5) / sub
-            f = np.asarray(m_.landing_thrust(s), dtype=float)
-            tot = float(f.sum())
-            if tot > 1e-9:
-                out[k] = float(np.sum((tau[k + 1] - s) * f)) / (0.5 * dt[k] * tot)
+        out[ok] = moment[ok] / (0.5 * dt[ok] * tot[ok])
         return out
 
     def _vertical_profile(self, tn, imp, A, p0_n, v0_n):
@@ -281,7 +281,8 @@ class LandingOptimizer:
         dt = np.diff(tn)
         tau = tn - t_ignition_s
         imp = m_.landing_impulse(tau, 1.0)
-        mass = np.array([m_.mass_cg(float(0.5 * (imp[k] + imp[k + 1])))[0] for k in range(n)])
+        mass_cg = np.array([m_.mass_cg(float(0.5 * (imp[k] + imp[k + 1]))) for k in range(n)])
+        mass = mass_cg[:, 0]
         _m_end, cg_end = m_.mass_cg(float(imp[-1]))
         A = scale * np.diff(imp) / dt / mass
         A = np.maximum(A, 1e-6)
@@ -299,12 +300,12 @@ class LandingOptimizer:
             ref_t, ref_v, ref_z = warm.t_s, warm.v_n, warm.p_n[:, 2]
         else:  # no plan yet: the vertical burn's own profile (upright, full thrust, the upright aero)
             ref_t, ref_v, ref_z = tn, *self._vertical_profile(tn, imp, A, p0_n, v0_n)
+        tm = 0.5 * (tn[1:] + tn[:-1])
+        v_mid = np.column_stack([np.interp(tm, ref_t, ref_v[:, j]) for j in range(3)])
+        z_mid = np.interp(tm, ref_t, ref_z)
         for k in range(n):
-            tm = 0.5 * (tn[k] + tn[k + 1])
-            vk = _interp_rows(ref_t, ref_v, tm)
-            zk = float(np.interp(tm, ref_t, ref_z))
-            mk, cgk = m_.mass_cg(float(0.5 * (imp[k] + imp[k + 1])))
-            f0, kappa, lam = m_.aero_tilt_model(vk, zk, cgk)
+            mk, cgk = mass_cg[k]
+            f0, kappa, lam = m_.aero_tilt_model(v_mid[k], float(z_mid[k]), float(cgk))
             w0[k] += (f0 + np.array([0.0, 0.0, kappa])) / mk + np.asarray(disturbance_n, dtype=float)
             # f_aero = f0 + kappa (1 - a_z / A) e_z - lam a_xy / A
             coef[k] = [-lam / (mk * A[k]), -lam / (mk * A[k]), -kappa / (mk * A[k])]
@@ -314,7 +315,7 @@ class LandingOptimizer:
         P["invA"].value = 1.0 / A
         P["zmin"].value = zmin
         P["dt"].value = dt
-        sw = np.zeros((n, 3)) if swing is None else np.asarray(swing(tn), dtype=float)
+        sw = np.zeros((n, 3)) if swing is None else np.asarray(swing(tn, A), dtype=float)
         P["dw"].value = dt[:, None] * w0 + sw
         P["dp"].value = 0.5 * (dt * dt)[:, None] * w0 + 0.5 * dt[:, None] * sw
         P["Cv"].value = dt[:, None] * (1.0 + coef)
@@ -367,11 +368,6 @@ class LandingOptimizer:
         )
 
 
-def _interp_rows(t: np.ndarray, y: np.ndarray, ti: float) -> np.ndarray:
-    """Row-wise linear interpolation of ``y`` (K, d) at ``ti``."""
-    return np.array([np.interp(ti, t, y[:, j]) for j in range(y.shape[1])])
-
-
 def _axis_from(a: np.ndarray, tilt_cos: float) -> np.ndarray:
     """The instantaneous thrust axis of a realised mean ``a``: tilt ``acos(tilt_cos)`` toward ``a_xy``."""
     s = math.sqrt(max(0.0, 1.0 - tilt_cos * tilt_cos))
@@ -379,6 +375,85 @@ def _axis_from(a: np.ndarray, tilt_cos: float) -> np.ndarray:
     if h < 1e-9:
         return np.array([s, 0.0, tilt_cos])
     return np.array([s * a[0] / h, s * a[1] / h, tilt_cos])
+
+
+def _cross_div(a, b, dt):
+    """``a × b / dt`` for 3-tuples: the rate that turns unit ``a`` into ``b`` over ``dt``."""
+    return ((a[1] * b[2] - a[2] * b[1]) / dt, (a[2] * b[0] - a[0] * b[2]) / dt, (a[0] * b[1] - a[1] * b[0]) / dt)
+
+
+class AxisFollower:
+    """The attitude loop as the plans see it: the body (thrust) axis ``r`` turns toward the commanded direction ``u``
+    like a PD loop (natural frequency ``wn``, damping ``zeta``, the command's own rate fed forward) whose angular
+    acceleration is bounded by the gimbal's authority, 0 before ignition (the axis then turns freely at its rate).
+    Roll about the axis does not move it and is dropped. Scalar tuples (it runs per tick inside every prediction).
+
+    A tumbling descent lights the motor at whatever attitude the coast left: 30-50 deg and 5 rad/s in a 3 m/s wind,
+    or nose down. The thrust then pushes along that axis until the loop has turned it, which a plan of directions
+    chosen at will does not see."""
+
+    def __init__(self, axis_n, omega_n, wn_rad_s: float = 10.0, zeta: float = 0.8):
+        r = np.asarray(axis_n, dtype=float)
+        r = r / np.linalg.norm(r)
+        w = np.asarray(omega_n, dtype=float)
+        w = w - float(np.dot(w, r)) * r
+        self.r = (float(r[0]), float(r[1]), float(r[2]))
+        self.w = (float(w[0]), float(w[1]), float(w[2]))
+        self.kp = wn_rad_s * wn_rad_s
+        self.kd = 2.0 * zeta * wn_rad_s
+        self.settled = False
+
+    def step(self, u, w_u, alpha_max: float, dt_s: float):
+        """Advance one tick toward the unit direction ``u`` (turning at ``w_u``); returns the axis over the tick."""
+        rx, ry, rz = self.r
+        wx, wy, wz = self.w
+        ux, uy, uz = u
+        cx, cy, cz = ry * uz - rz * uy, rz * ux - rx * uz, rx * uy - ry * ux
+        sn = math.sqrt(cx * cx + cy * cy + cz * cz)
+        c = rx * ux + ry * uy + rz * uz
+        ang = math.atan2(sn, c)
+        if sn > 1e-9:
+            ex, ey, ez = ang * cx / sn, ang * cy / sn, ang * cz / sn
+        elif c < 0.0:  # pointing opposite: turn about any axis across it
+            px, py, pz = (0.0, rz, -ry) if abs(rx) < 0.9 else (-rz, 0.0, rx)
+            pn = math.sqrt(px * px + py * py + pz * pz)
+            ex, ey, ez = math.pi * px / pn, math.pi * py / pn, math.pi * pz / pn
+        else:
+            ex = ey = ez = 0.0
+        dwx, dwy, dwz = w_u[0] - wx, w_u[1] - wy, w_u[2] - wz
+        alx = self.kp * ex + self.kd * dwx
+        aly = self.kp * ey + self.kd * dwy
+        alz = self.kp * ez + self.kd * dwz
+        # only the part across the axis turns it
+        d = alx * rx + aly * ry + alz * rz
+        alx, aly, alz = alx - d * rx, aly - d * ry, alz - d * rz
+        an = math.sqrt(alx * alx + aly * aly + alz * alz)
+        if an > alpha_max:
+            k = alpha_max / an if an > 0.0 else 0.0
+            alx, aly, alz = k * alx, k * aly, k * alz
+        # the axis over the tick: turned at the mean rate (exact rotation about the rate's direction)
+        mx, my, mz = wx + 0.5 * dt_s * alx, wy + 0.5 * dt_s * aly, wz + 0.5 * dt_s * alz
+        wx, wy, wz = wx + dt_s * alx, wy + dt_s * aly, wz + dt_s * alz
+        wm = math.sqrt(mx * mx + my * my + mz * mz)
+        if wm > 1e-12:
+            th = wm * dt_s
+            kx, ky, kz = mx / wm, my / wm, mz / wm
+            kr = kx * rx + ky * ry + kz * rz
+            kcx, kcy, kcz = ky * rz - kz * ry, kz * rx - kx * rz, kx * ry - ky * rx
+            ct, st = math.cos(th), math.sin(th)
+            rx, ry, rz = (
+                rx * ct + kcx * st + kx * kr * (1.0 - ct),
+                ry * ct + kcy * st + ky * kr * (1.0 - ct),
+                rz * ct + kcz * st + kz * kr * (1.0 - ct),
+            )
+            n = math.sqrt(rx * rx + ry * ry + rz * rz)
+            rx, ry, rz = rx / n, ry / n, rz / n
+        d = wx * rx + wy * ry + wz * rz
+        self.w = (wx - d * rx, wy - d * ry, wz - d * rz)
+        self.r = (rx, ry, rz)
+        rel = math.sqrt(dwx * dwx + dwy * dwy + dwz * dwz)
+        self.settled = alpha_max > 0.0 and ang < 0.01 and rel < 0.05
+        return rx, ry, rz
 
 
 class ConingRealiser:
@@ -413,63 +488,105 @@ class ConingRealiser:
         self._last_cmd_phi = None
 
     def predict_swing(
-        self, plan: BurnPlan, t0_s: float, dt_s: float, tn: np.ndarray, axis_n: np.ndarray, lead_s: float
+        self,
+        plan: BurnPlan,
+        t0_s: float,
+        dt_s: float,
+        tn: np.ndarray,
+        axis_n: np.ndarray,
+        lead_s: float,
+        follower: AxisFollower | None = None,
+        authority=None,
     ) -> np.ndarray:
         """The velocity (len(tn) - 1, 3) the realised thrust adds to ``plan``'s means over each interval of ``tn``:
         this law run forward from its present state, tick by tick, with the attitude loop following. A cone swings
         the horizontal velocity by up to ``2 A sin(tilt) / rate`` about the mean's, and its tilt lags the plan's
-        while it slews; a plan of means is blind to both."""
+        while it slews; a plan of means is blind to both.
+
+        With a ``follower`` (the body axis and rate now) and ``authority(t)`` (its angular-acceleration bound at
+        ``t``, :meth:`GuidanceModel.turn_authority`), the thrust axis reaches the commanded direction through the
+        attitude loop's slew instead of at once, until it has settled on it: a burn lit while the vehicle rocks or
+        points down first thrusts along where it points."""
         sim = copy.copy(self)
         sim.lag = 0.0
         out = np.zeros((len(tn) - 1, 3))
-        axis = np.asarray(axis_n, dtype=float)
-        t = t0_s
-        while t < tn[-1] - 1e-9:
-            a, a_max = plan.accel_at(t + 0.5 * dt_s + lead_s)
-            u, _ud, _tilt, _rho = sim.direction(a, a_max, dt_s, axis)
+        steps = max(0, math.ceil((tn[-1] - 1e-9 - t0_s) / dt_s))
+        if steps == 0:
+            return out
+        t = t0_s + dt_s * np.arange(steps)
+        ka = np.clip(np.searchsorted(plan.t_s, t + 0.5 * dt_s + lead_s, side="right") - 1, 0, len(plan.a_n) - 1)
+        kout = np.clip(np.searchsorted(tn, t + 0.5 * dt_s, side="right") - 1, 0, len(out) - 1)
+        a_n = plan.a_n[ka].tolist()
+        a_max = plan.a_max[ka].tolist()
+        cx, cy, cz = (float(c) for c in axis_n)
+        acc = out.tolist()
+        fol = copy.copy(follower) if follower is not None and authority is not None else None
+        prev = None
+        for i in range(steps):
+            ax, ay, az = a_n[i]
+            am = a_max[i]
+            ux, uy, uz, _dx, _dy, _tilt, _rho = sim._step(ax, ay, az, am, dt_s, cx, cy, cz)
             if sim.active:  # the loop follows the sweep itself, not the lead it is commanded with
                 st = math.sin(sim.tilt)
-                real = np.array([st * math.cos(sim.phi), st * math.sin(sim.phi), math.cos(sim.tilt)])
+                rx, ry, rz = st * math.cos(sim.phi), st * math.sin(sim.phi), math.cos(sim.tilt)
             else:
-                real = u
-            k = int(np.clip(np.searchsorted(tn, t + 0.5 * dt_s, side="right") - 1, 0, len(out) - 1))
-            out[k] += dt_s * (a_max * real - a)
-            axis = u
-            t += dt_s
-        return out
+                rx, ry, rz = ux, uy, uz
+            if fol is not None:
+                # the commanded direction's own rate (a cone turns it), fed forward as the loop does
+                wt = (0.0, 0.0, 0.0) if prev is None else _cross_div(prev, (rx, ry, rz), dt_s)
+                prev = (rx, ry, rz)
+                rx, ry, rz = fol.step((rx, ry, rz), wt, authority(t[i]), dt_s)
+                if fol.settled:
+                    fol = None
+                ux, uy, uz = rx, ry, rz
+            if t[i] + 0.5 * dt_s < tn[0]:  # before the first node (the ignition delay): no thrust, no interval
+                cx, cy, cz = ux, uy, uz
+                continue
+            row = acc[kout[i]]
+            row[0] += dt_s * (am * rx - ax)
+            row[1] += dt_s * (am * ry - ay)
+            row[2] += dt_s * (am * rz - az)
+            cx, cy, cz = ux, uy, uz
+        return np.array(acc)
 
     def direction(
         self, a: np.ndarray, a_max: float, dt_s: float, current_axis: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, float, float]:
         """``(u, u_dot, tilt, rho)``: the thrust direction (n) for the coming tick, its rate, tilt and ρ."""
-        a = np.asarray(a, dtype=float)
-        ca = np.asarray(current_axis, dtype=float)
-        cur_tilt = math.acos(float(np.clip(ca[2], -1.0, 1.0)))
-        amag = float(np.linalg.norm(a))
+        ux, uy, uz, dx, dy, tilt, rho = self._step(
+            float(a[0]), float(a[1]), float(a[2]), float(a_max), dt_s, *(float(c) for c in current_axis)
+        )
+        return np.array([ux, uy, uz]), np.array([dx, dy, 0.0]), tilt, rho
+
+    def _step(self, ax, ay, az, a_max, dt_s, cx, cy, cz):
+        """:meth:`direction` on scalars (the prediction runs it ~170 times per replan): ``(u, u_dot_xy, tilt,
+        rho)`` flattened."""
+        cur_tilt = math.acos(min(max(cz, -1.0), 1.0))
+        amag = math.sqrt(ax * ax + ay * ay + az * az)
         if a_max <= 1e-9 or amag <= 1e-12:
             self.active = False
             self.tilt = cur_tilt
-            return np.array([0.0, 0.0, 1.0]), np.zeros(3), 0.0, 1.0
-        cos_t = float(np.clip(a[2] / a_max, -1.0, 1.0))
+            return 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+        cos_t = min(max(az / a_max, -1.0), 1.0)
         target_tilt = math.acos(cos_t)
-        h = float(np.hypot(a[0], a[1]))
+        h = math.hypot(ax, ay)
         if amag / a_max >= self.tight_tol or math.sin(target_tilt) < 1e-6:
             self.active = False
             self.tilt = cur_tilt
-            u = a / amag
-            return u, np.zeros(3), math.acos(float(np.clip(u[2], -1, 1))), 1.0
+            ux, uy, uz = ax / amag, ay / amag, az / amag
+            return ux, uy, uz, 0.0, 0.0, math.acos(min(max(uz, -1.0), 1.0)), 1.0
         rho = min(1.0, h / (a_max * math.sin(target_tilt)))
-        phi0 = math.atan2(a[1], a[0]) if h > 1e-12 else 0.0
+        phi0 = math.atan2(ay, ax) if h > 1e-12 else 0.0
         if not self.active:
             # start the sweep from the current azimuth and tilt of the thrust axis (no jump)
-            self.phi = math.atan2(ca[1], ca[0]) if math.hypot(ca[0], ca[1]) > 1e-6 else phi0
+            self.phi = math.atan2(cy, cx) if math.hypot(cx, cy) > 1e-6 else phi0
             self.tilt = cur_tilt
             self.lag = 0.0
             self._last_cmd_phi = None
             self.active = True
         # the loop's azimuth lag: commanded (last tick) minus measured, low-passed over ~0.2 s
         if self._last_cmd_phi is not None and cur_tilt > 0.05:
-            meas = math.atan2(ca[1], ca[0])
+            meas = math.atan2(cy, cx)
             err = (self._last_cmd_phi - meas + math.pi) % (2.0 * math.pi) - math.pi
             self.lag += (min(max(err, -1.0), 1.0) - self.lag) * min(1.0, dt_s / 0.2)
         # into the cone at the slew rate (a step would saturate the gimbal and overshoot); back toward upright at
@@ -482,9 +599,8 @@ class ConingRealiser:
         self.phi = (self.phi + phidot * dt_s + math.pi) % (2.0 * math.pi) - math.pi
         ph = self.phi + phidot * self.lead_s + max(self.lag, 0.0)  # ahead by the loop's lag
         self._last_cmd_phi = ph
-        u = np.array([s * math.cos(ph), s * math.sin(ph), math.cos(self.tilt)])
-        u_dot = np.array([-s * math.sin(ph) * phidot, s * math.cos(ph) * phidot, 0.0])
-        return u, u_dot, self.tilt, rho
+        cph, sph = math.cos(ph), math.sin(ph)
+        return s * cph, s * sph, math.cos(self.tilt), -s * sph * phidot, s * cph * phidot, self.tilt, rho
 
 
 @dataclass

@@ -113,6 +113,22 @@ def impulse_at(t_motor_s: float, time_s: np.ndarray, thrust_n: np.ndarray, cum_i
     return cum_impulse_ns[i] + 0.5 * (f0 + f) * (t_motor_s - t0)
 
 
+@njit(cache=True)
+def _thrust_many(t_s: np.ndarray, time_s: np.ndarray, thrust_n: np.ndarray) -> np.ndarray:
+    out = np.empty(t_s.shape[0])
+    for k in range(t_s.shape[0]):
+        out[k] = thrust_at(t_s[k], time_s, thrust_n)
+    return out
+
+
+@njit(cache=True)
+def _impulse_many(t_s: np.ndarray, time_s: np.ndarray, thrust_n: np.ndarray, cum_impulse_ns: np.ndarray) -> np.ndarray:
+    out = np.empty(t_s.shape[0])
+    for k in range(t_s.shape[0]):
+        out[k] = impulse_at(t_s[k], time_s, thrust_n, cum_impulse_ns)
+    return out
+
+
 def cumulative_impulse(time_s: np.ndarray, thrust_n: np.ndarray) -> np.ndarray:
     """Impulse at each curve point (cumulative trapezoid, exact for a piecewise-linear curve), N*s."""
     out = np.zeros(len(time_s))
@@ -206,15 +222,15 @@ class EngMotor:
         if np.ndim(t_s) == 0:
             return float(thrust_at(float(t_s), self.time_s, self.thrust_n))
         t = np.asarray(t_s, dtype=np.float64)
-        return np.array([thrust_at(x, self.time_s, self.thrust_n) for x in t.ravel()]).reshape(t.shape)
+        return _thrust_many(np.ascontiguousarray(t.ravel()), self.time_s, self.thrust_n).reshape(t.shape)
 
     def impulse(self, t_s: float | np.ndarray) -> float | np.ndarray:
         """Impulse delivered from ignition to ``t_s`` (s), N*s; scalar or array."""
         if np.ndim(t_s) == 0:
             return float(impulse_at(float(t_s), self.time_s, self.thrust_n, self.cum_impulse_ns))
         t = np.asarray(t_s, dtype=np.float64)
-        vals = [impulse_at(x, self.time_s, self.thrust_n, self.cum_impulse_ns) for x in t.ravel()]
-        return np.array(vals).reshape(t.shape)
+        flat = np.ascontiguousarray(t.ravel())
+        return _impulse_many(flat, self.time_s, self.thrust_n, self.cum_impulse_ns).reshape(t.shape)
 
     def propellant_remaining_kg(self, t_s: float | np.ndarray) -> float | np.ndarray:
         """Propellant left at ``t_s`` (s) since ignition, kg: burns in proportion to delivered impulse."""
