@@ -236,3 +236,84 @@ def test_a_plan_nulls_the_swing_it_is_told_of():
     assert abs(told.v_n[-1, 0]) < 0.05
     dv_mean = float(np.sum(np.diff(told.t_s) * told.a_n[:, 0]) - np.sum(np.diff(base.t_s) * base.a_n[:, 0]))
     assert dv_mean == pytest.approx(-1.5, abs=0.15)
+
+
+def test_the_follower_turns_freely_without_authority_and_never_beats_bang_bang():
+    """Without thrust the axis turns at its rate, exactly (the angle grows as ω t); with an authority α the loop
+    never turns faster than α allows (|Δω| ≤ α dt each tick), so it cannot reach upright from θ0 sooner than full
+    acceleration from rest, sqrt(2 θ0 / α); it does right it, and stays there."""
+    from vtvl_guidance.trajectory import AxisFollower
+
+    f = AxisFollower([0.0, 0.0, 1.0], [0.0, 2.0, 0.0])  # turning about n y: the axis tips toward +x
+    for _ in range(25):
+        f.step((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.0, 0.02)
+    assert math.acos(f.r[2]) == pytest.approx(1.0, abs=1e-9)  # 2 rad/s for 0.5 s
+    assert f.r[0] > 0.0
+    alpha, dt = 20.0, 0.01
+    for th0 in (0.5, 1.5, 3.0):
+        f = AxisFollower([math.sin(th0), 0.0, math.cos(th0)], [0.0, 0.0, 0.0])
+        w_prev, t_right = np.zeros(3), None
+        for k in range(300):
+            r = f.step((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), alpha, dt)
+            w = np.array(f.w)
+            assert np.linalg.norm(w - w_prev) <= alpha * dt * (1 + 1e-9) + 1e-12
+            w_prev = w
+            if t_right is None and math.acos(min(1.0, r[2])) < math.radians(2.0):
+                t_right = (k + 1) * dt
+        assert t_right is not None and t_right >= math.sqrt(2.0 * (th0 - math.radians(2.0)) / alpha) - dt
+        assert math.acos(min(1.0, f.r[2])) < math.radians(1.0)
+
+
+def test_the_tumbling_coast_conserves_the_rate_in_vacuum_and_weathervanes_tail_first():
+    """Aero off: the CG falls ballistically and the axis turns at a constant rate. Aero on: a tail-first fall
+    (axis up, velocity down) tilted 30° turns back toward the airflow (the stable way the descent trims), so the
+    tilt shrinks; the moment's sign in the n frame is what this checks."""
+    from vtvl_guidance.trajectory import coast_tumble
+
+    vac = _model(aero=False)
+    p, v, r, w = coast_tumble(vac, [0.0, 0.0, 30.0], [1.0, 0.0, -5.0], [0.0, 0.0, 1.0], [0.0, 1.5, 0.0], 0.4)
+    np.testing.assert_allclose(p, [0.4, 0.0, 30.0 - 2.0 - 0.5 * G * 0.16], atol=1e-9)
+    np.testing.assert_allclose(v, [1.0, 0.0, -5.0 - G * 0.4], atol=1e-9)
+    assert np.linalg.norm(w) == pytest.approx(1.5, abs=1e-6)
+    assert math.acos(r[2]) == pytest.approx(0.6, abs=1e-3)
+    air = _model(aero=True)
+    th = math.radians(30.0)
+    _p, _v, r, w = coast_tumble(
+        air, [0.0, 0.0, 20.0], [0.0, 0.0, -15.0], [math.sin(th), 0, math.cos(th)], [0, 0, 0], 0.1
+    )
+    assert math.acos(r[2]) < th - math.radians(1.0)
+    assert w[1] < 0.0  # turning about -y: the axis back from +x toward up
+
+
+def test_the_turn_authority_is_the_gimbal_moment_over_the_inertia():
+    """α = T sin(gimbal limit) (CG − pivot) / I_t, from the motor curve and the mass properties; 0 unlit."""
+    from vtvl_common.vehicle.massprops import mass_properties
+
+    m = _model()
+    v = m.vehicle
+    tau = 0.4
+    imp = float(m.landing_impulse(tau))
+    _mass, cg, it, _ia = mass_properties(m.ascent_impulse_ns, imp, m._mp)
+    want = float(m.landing_thrust(tau)) * math.sin(v.gimbal.limit_rad) * (cg - v.gimbal.pivot_from_tail_m) / it
+    assert m.turn_authority(tau) == pytest.approx(want, rel=1e-12)
+    assert m.turn_authority(tau, 1.05) == pytest.approx(1.05 * want, rel=1e-12)
+    assert m.turn_authority(-0.05) == 0.0 and m.turn_authority(m.landing_burn_s + 0.5) == 0.0
+
+
+def test_a_burn_lit_off_upright_loses_vertical_thrust_until_the_loop_rights_it():
+    """The upright plan's swing through the slew model: none from upright; from 60° and from nose-down a vertical
+    loss (negative), larger from farther, and the loss is over within the first intervals (the loop rights it)."""
+    from vtvl_guidance.trajectory import AxisFollower, BurnPlan
+
+    tn = np.linspace(0.0, 3.0, 16)
+    A = np.full(15, 14.0)
+    up = BurnPlan(tn, tn, tn, np.column_stack([np.zeros(15), np.zeros(15), A]), A, 0.0, 0.0, "optimal", 0.0)
+    r = ConingRealiser(2.0, lead_s=0.1)
+    losses = []
+    for th0 in (0.0, math.radians(60.0), math.radians(160.0)):
+        ax = np.array([math.sin(th0), 0.0, math.cos(th0)])
+        sw = r.predict_swing(up, 0.0, 0.02, tn, ax, 0.0, AxisFollower(ax, [0.0, 0.0, 0.0]), lambda t: 20.0)
+        losses.append(float(sw[:, 2].sum()))
+        assert np.all(np.abs(sw[8:]) < 1e-9)  # righted within 1.6 s (bang-bang from 160°: 0.75 s)
+    assert losses[0] == pytest.approx(0.0, abs=1e-12)
+    assert losses[2] < losses[1] < -0.5

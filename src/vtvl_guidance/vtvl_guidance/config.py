@@ -92,6 +92,14 @@ class TrajectorySection:
         doc="the fire decision's expected costs see the slew too (off: a greedy now-or-next-ticks choice then fires"
         " early into a tumble)",
     )
+    max_fire_tilt_rad: float = spec(
+        60.0 * DEG,
+        "rad",
+        0.0,
+        math.pi,
+        "with slew_fire: no fire while the axis would light farther than this from upright, until waiting no longer"
+        " improves an upright burn",
+    )
     slew_natural_frequency_rad_s: float = spec(
         10.0, "rad/s", 0.5, 100.0, "the attitude loop as the slew model sees it: natural frequency"
     )

@@ -29,11 +29,13 @@ from vtvl_common.quaternion import mul, rotate, rotate_inv, shortest_arc
 from .config import GuidanceConfig
 from .model import G, GuidanceModel
 from .phases import PhaseMachine
-from .trajectory import AxisFollower, BurnPlan, ConingRealiser, LandingOptimizer, coast
+from .trajectory import AxisFollower, BurnPlan, ConingRealiser, LandingOptimizer, coast, coast_tumble
 
 __all__ = ["NavEstimate", "GuidanceOutput", "ThrustEstimator", "Guidance"]
 
 _UP = np.array([0.0, 0.0, 1.0])
+#: the axis within this of the command after ignition: the slew is over (:class:`AxisFollower` no longer needed)
+_RIGHTED_RAD = math.radians(3.0)
 #: three-point Gauss-Hermite rule for E[f(s)], s ~ N(1, sigma^2): nodes 1 + k sigma, weights
 _GH = ((-math.sqrt(3.0), 1.0 / 6.0), (0.0, 2.0 / 3.0), (math.sqrt(3.0), 1.0 / 6.0))
 #: three-point Gauss-Legendre rule for E[f(d)], d uniform on [-δ, δ]: nodes k δ, weights
@@ -179,6 +181,7 @@ class Guidance:
         self.failed_solves = 0
         self.disturbance_n = np.zeros(3)  # vertical acceleration the plans miss (measured during the burn)
         self._k = 0
+        self._righted = False  # the axis has come onto the commanded direction since the landing ignition
         self.plan_log: list[dict[str, float]] = []
         self.fire_log: list[dict[str, float]] = []
         self._ignition_table = None
@@ -234,17 +237,16 @@ class Guidance:
         ``delay_error_s`` later than nominal (coast, then one solve); with ``slew``, the axis turns from its
         present attitude and rate (:class:`AxisFollower`) instead of pointing where the plan wants at once."""
         t_ig = t_fire + self.model.ignition_delay_s + delay_error_s
-        p, v = coast(self.model, nav.p_n, nav.v_n, axis, t_ig - t_now)
         swing = None
         if slew:
-            # the axis turns freely at its present rate until the motor lights, then the loop rights it
-            fol = self._follower(nav, axis)
-            span = t_ig - t_now
-            n_free = max(1, math.ceil(span / self.tick_s - 1e-9)) if span > 0.0 else 0
-            for _ in range(n_free):
-                fol.step(fol.r, (0.0, 0.0, 0.0), 0.0, span / n_free)
-            axis = np.array(fol.r)
+            # the axis tumbles on under the aerodynamic moment until the motor lights, then the loop rights it
+            c = self.cfg.trajectory
+            w_n = rotate(nav.q_nb, nav.omega_b)
+            p, v, axis, w_n = coast_tumble(self.model, nav.p_n, nav.v_n, axis, w_n, t_ig - t_now)
+            fol = AxisFollower(axis, w_n, c.slew_natural_frequency_rad_s, c.slew_damping)
             swing = self._upright_swing(t_ig, fol, scale, t_ig)
+        else:
+            p, v = coast(self.model, nav.p_n, nav.v_n, axis, t_ig - t_now)
         plan = self.opt.solve(t_ig, t_ig, p, v, axis, scale=scale, pad_xy=self._pad(), swing=swing)
         return plan.cost
 
@@ -323,6 +325,15 @@ class Guidance:
         # looks worse to a vehicle turning away from upright, and would fire at once)
         if j_next < j_now and j_next > c.expected_cost_window:
             return False, 0.0, info
+        if c.slew_fire:
+            # the tilt the burn would light in: a flip from far off upright costs a loss the slew model only roughly
+            # knows, so wait for the rocking to bring the axis up, until waiting makes even an upright burn worse
+            w_n = rotate(nav.q_nb, nav.omega_b)
+            _p, _v, ax_ig, _w = coast_tumble(self.model, nav.p_n, nav.v_n, axis, w_n, self.model.ignition_delay_s)
+            tilt_ig = math.acos(float(np.clip(ax_ig[2], -1.0, 1.0)))
+            info["tilt_at_ignition_rad"] = tilt_ig
+            if tilt_ig > c.max_fire_tilt_rad and j_next < j_now:
+                return False, 0.0, info
         offsets = [tick * j / c.fire_candidates for j in range(c.fire_candidates)]
         now = [self._expected_cost(t, t + o, nav, axis) for o in offsets]
         later = [self._expected_cost(t, t + k * tick, nav, axis) for k in range(1, c.lookahead_ticks + 1)]
@@ -372,7 +383,9 @@ class Guidance:
                 t_replan = time.perf_counter()
                 swing = None
                 tc = self.cfg.trajectory
-                fol = self._follower(nav, axis) if tc.slew_model else None
+                # the slew model covers the righting after ignition; once the axis has come onto the command, the
+                # loop tracks the cone as the swing prediction already assumes
+                fol = self._follower(nav, axis) if tc.slew_model and not self._righted else None
                 auth = None
                 if fol is not None:
                     sc = self.thrust.scale
@@ -424,6 +437,8 @@ class Guidance:
                 # the plan a little ahead: the attitude loop takes ~0.1 s to turn the thrust where it is asked
                 a, a_max = self.plan.accel_at(t + 0.5 * self.tick_s + self.cfg.trajectory.plan_lead_s)
                 u, u_dot, tilt_cmd, rho = self.realiser.direction(a, a_max, self.tick_s, axis)
+                if t_ig is not None and t > t_ig and float(np.dot(u, axis)) > math.cos(_RIGHTED_RAD):
+                    self._righted = True
                 info.update(
                     {
                         "tilt_cmd_rad": tilt_cmd,

@@ -33,11 +33,11 @@ _UP = np.array([0.0, 0.0, 1.0])
 
 
 @njit(cache=True)
-def _still_air_force_n(vx, vy, vz, zx, zy, zz, h_msl_m, p_sl_pa, t_sl_k, cg_from_tail_m, params):
-    """The plant's aerodynamic force (N, n frame) on a non-rotating body whose z axis is ``(zx, zy, zz)``,
-    moving at ``v`` through still air (see :meth:`GuidanceModel.aero_force_n`); scalar, compiled: guidance calls
-    it thousands of times per replan."""
-    out = np.zeros(3)
+def _still_air_wrench_n(vx, vy, vz, zx, zy, zz, wx, wy, wz, h_msl_m, p_sl_pa, t_sl_k, cg_from_tail_m, params):
+    """The plant's aerodynamic force (N) and moment about the CG (N m), n frame, ``(6,)``, on a body whose z axis is
+    ``(zx, zy, zz)``, turning at ``w`` (n frame), moving at ``v`` through still air (see
+    :meth:`GuidanceModel.aero_force_n`); scalar, compiled: guidance calls it thousands of times per replan."""
+    out = np.zeros(6)
     speed = math.sqrt(vx * vx + vy * vy + vz * vz)
     if speed < 1e-6:
         return out
@@ -58,11 +58,17 @@ def _still_air_force_n(vx, vy, vz, zx, zy, zz, h_msl_m, p_sl_pa, t_sl_k, cg_from
     v_b[0] = xx * vx + xy * vy + xz * vz
     v_b[1] = yx * vx + yy * vy + yz * vz
     v_b[2] = d
+    w_b = np.empty(3)
+    w_b[0] = xx * wx + xy * wy + xz * wz
+    w_b[1] = yx * wx + yy * wy + yz * wz
+    w_b[2] = zx * wx + zy * wy + zz * wz
     _t, _p, rho, a_snd, mu = isa(h_msl_m, p_sl_pa, t_sl_k)
-    f_b, _m = aero_forces_moments(v_b, np.zeros(3), rho, a_snd, mu, cg_from_tail_m, params)
-    out[0] = xx * f_b[0] + yx * f_b[1] + zx * f_b[2]
-    out[1] = xy * f_b[0] + yy * f_b[1] + zy * f_b[2]
-    out[2] = xz * f_b[0] + yz * f_b[1] + zz * f_b[2]
+    f_b, m_b = aero_forces_moments(v_b, w_b, rho, a_snd, mu, cg_from_tail_m, params)
+    for j in range(2):
+        b = f_b if j == 0 else m_b
+        out[3 * j + 0] = xx * b[0] + yx * b[1] + zx * b[2]
+        out[3 * j + 1] = xy * b[0] + yy * b[1] + zy * b[2]
+        out[3 * j + 2] = xz * b[0] + yz * b[1] + zz * b[2]
     return out
 
 
@@ -108,6 +114,10 @@ class GuidanceModel:
         imp_a = self.ascent_impulse_ns if ascent_burnt else 0.0
         m, cg, _it, _ia = mass_properties(imp_a, float(landing_impulse_ns), self._mp)
         return float(m), float(cg)
+
+    def transverse_inertia(self, landing_impulse_ns: float = 0.0) -> float:
+        """``I_t`` about the CG (kg m²), the ascent motor spent and ``landing_impulse_ns`` delivered."""
+        return float(mass_properties(self.ascent_impulse_ns, float(landing_impulse_ns), self._mp)[2])
 
     def turn_authority(self, tau_s: float, scale: float = 1.0) -> float:
         """The largest angular acceleration (rad/s²) the gimbal gives the body axis ``tau_s`` after landing ignition:
@@ -159,16 +169,25 @@ class GuidanceModel:
         body frame is built with x in the plane of the axis and the airflow."""
         if not self.aero_on:
             return np.zeros(3)
-        v = v_n
-        z = axis_n
+        return self.aero_wrench_n(v_n, axis_n, (0.0, 0.0, 0.0), altitude_m, cg_from_tail_m)[:3]
+
+    def aero_wrench_n(self, v_n, axis_n, omega_n, altitude_m: float, cg_from_tail_m: float) -> np.ndarray:
+        """``(6,)``: the aerodynamic force (N) and moment about the CG (N m), n frame, of the body with z along
+        ``axis_n`` turning at ``omega_n`` (n frame) and moving at ``v_n`` through still air."""
+        if not self.aero_on:
+            return np.zeros(6)
+        v, z, w = v_n, axis_n, omega_n
         at = self.vehicle.atmosphere
-        return _still_air_force_n(
+        return _still_air_wrench_n(
             float(v[0]),
             float(v[1]),
             float(v[2]),
             float(z[0]),
             float(z[1]),
             float(z[2]),
+            float(w[0]),
+            float(w[1]),
+            float(w[2]),
             at.pad_altitude_m + float(altitude_m),
             at.sea_level_pressure_pa,
             at.sea_level_temperature_k,

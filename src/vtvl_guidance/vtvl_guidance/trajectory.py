@@ -61,6 +61,7 @@ from .model import G, GuidanceModel
 
 __all__ = [
     "AxisFollower",
+    "coast_tumble",
     "TrajectoryConfig",
     "BurnPlan",
     "LandingOptimizer",
@@ -140,6 +141,46 @@ def coast(
         p = p + h * vm
         v = v + h * a2
     return p, v
+
+
+def coast_tumble(
+    model: GuidanceModel, p_n, v_n, axis_n, omega_n, duration_s: float, landing_impulse_ns: float = 0.0, dt_s=0.02
+):
+    """:func:`coast` with the attitude free: the body axis turns under the aerodynamic moment (the weathervane to a
+    tail-first fall and its damping, still air) at the transverse inertia; ``(p, v, axis, omega)`` after
+    ``duration_s`` (RK2; the roll about the axis is dropped). The coast after the ascent burnout tumbles and
+    rocks, so the attitude a burn lights in is not the attitude it is decided in."""
+    p = np.array(p_n, dtype=float)
+    v = np.array(v_n, dtype=float)
+    r = np.array(axis_n, dtype=float)
+    r /= np.linalg.norm(r)
+    w = np.array(omega_n, dtype=float)
+    w -= float(np.dot(w, r)) * r
+    if duration_s <= 0.0:
+        return p, v, r, w
+    m, cg = model.mass_cg(landing_impulse_ns)
+    it = model.transverse_inertia(landing_impulse_ns)
+    n = max(1, math.ceil(duration_s / dt_s))
+    h = duration_s / n
+    g = np.array([0.0, 0.0, -G])
+
+    def rates(p, v, r, w):
+        f = model.aero_wrench_n(v, r, w, p[2], cg)
+        mom = f[3:] - float(np.dot(f[3:], r)) * r
+        return v, g + f[:3] / m, np.cross(w, r), mom / it
+
+    for _ in range(n):
+        k1 = rates(p, v, r, w)
+        rm = r + 0.5 * h * k1[2]
+        rm /= np.linalg.norm(rm)
+        k2 = rates(p + 0.5 * h * k1[0], v + 0.5 * h * k1[1], rm, w + 0.5 * h * k1[3])
+        p = p + h * k2[0]
+        v = v + h * k2[1]
+        r = r + h * k2[2]
+        r /= np.linalg.norm(r)
+        w = w + h * k2[3]
+        w -= float(np.dot(w, r)) * r
+    return p, v, r, w
 
 
 class LandingOptimizer:
