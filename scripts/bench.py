@@ -67,6 +67,10 @@ def main() -> int:
             else "no replans (the gamma table, then a vertical burn)"
         )
         print(f"guidance {scheme:10s}: {solves}; mission with riekf in-process {g['rtf']:5.1f}x ({g['verdict']})")
+        print(
+            f"guidance {scheme:10s}: fire decision {g['fire_p50_ms']:7.2f} / {g['fire_max_ms']:7.2f} ms per descent "
+            f"tick (p50/max, {g['fire_ticks']} ticks)   [a tick is 20 ms]"
+        )
     if a.plant_only:
         return 0
     for label, ctrl, rec, nav in (

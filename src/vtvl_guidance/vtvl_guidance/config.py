@@ -101,9 +101,17 @@ class TrajectorySection:
         " improves an upright burn",
     )
     slew_natural_frequency_rad_s: float = spec(
-        10.0, "rad/s", 0.5, 100.0, "the attitude loop as the slew model sees it: natural frequency"
+        11.0, "rad/s", 0.5, 100.0, "the attitude loop as the slew model sees it: natural frequency"
     )
-    slew_damping: float = spec(0.8, "-", 0.05, 5.0, "the attitude loop as the slew model sees it: damping ratio")
+    slew_damping: float = spec(1.0, "-", 0.05, 5.0, "the attitude loop as the slew model sees it: damping ratio")
+    slew_authority_factor: float = spec(
+        2.0,
+        "-",
+        0.1,
+        10.0,
+        "the slew model's angular acceleration bound over the gimbal's alone (the tail-first fall's weathervane moment"
+        " helps the gimbal right the axis; 2 matches the closed loop's righting after a rocking ignition)",
+    )
     disturbance_time_s: float = spec(
         0.0, "s", 0.0, 10.0, "time constant of the measured vertical-acceleration error fed to the plans (0: off)"
     )

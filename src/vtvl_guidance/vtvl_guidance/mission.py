@@ -257,12 +257,20 @@ class Guidance:
     def _upright_swing(self, t0: float, fol: AxisFollower, scale: float, t_ig: float):
         """The swing of a burn whose plan is not known yet: the loop turning the axis upright from ``fol``."""
         m_ = self.model
+        k_auth = self.cfg.trajectory.slew_authority_factor
 
         def swing(tn, A, t0=t0, fol=fol, scale=scale, t_ig=t_ig):
             n = len(tn) - 1
             up = BurnPlan(tn, tn, tn, np.column_stack([np.zeros(n), np.zeros(n), A]), A, 0.0, 0.0, "optimal", 0.0)
             return self.realiser.predict_swing(
-                up, t0, self.tick_s, tn, np.array(fol.r), 0.0, fol, lambda t: m_.turn_authority(t - t_ig, scale)
+                up,
+                t0,
+                self.tick_s,
+                tn,
+                np.array(fol.r),
+                0.0,
+                fol,
+                lambda t: k_auth * m_.turn_authority(t - t_ig, scale),
             )
 
         return swing
@@ -391,7 +399,7 @@ class Guidance:
                     sc = self.thrust.scale
 
                     def auth(tt, sc=sc, t_ig=t_ig):
-                        return self.model.turn_authority(tt - t_ig, sc)
+                        return self.cfg.trajectory.slew_authority_factor * self.model.turn_authority(tt - t_ig, sc)
 
                 if tc.cone_feedforward and self.plan is not None and self.plan.ok:
                     prev, lead = self.plan, tc.plan_lead_s

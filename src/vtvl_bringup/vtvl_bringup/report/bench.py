@@ -106,6 +106,16 @@ def guidance_bench(
     v = from_flat(VehicleConfig, flat, source="bench")
     cl = ClosedLoop(v, nav, "lqr_d_td", config_dir=paths.config_dir(), guidance=scheme)
     cl.guidance.warm_up()
+    g = cl.guidance
+    decide, fire_ms = g._decide_fire, []
+
+    def timed_decide(nav, axis):  # the fire decision, per descent tick until it fires
+        t = time.perf_counter()
+        out = decide(nav, axis)
+        fire_ms.append((time.perf_counter() - t) * 1e3)
+        return out
+
+    g._decide_fire = timed_decide
     t0 = time.perf_counter()
     res = run_in_process(v, seed, cl, config_dir=paths.config_dir())
     wall = time.perf_counter() - t0
@@ -116,6 +126,9 @@ def guidance_bench(
         "p50_ms": float(np.percentile(solve, 50)),
         "p99_ms": float(np.percentile(solve, 99)),
         "max_ms": float(solve.max()),
+        "fire_ticks": len(fire_ms),
+        "fire_p50_ms": float(np.percentile(fire_ms, 50)) if fire_ms else 0.0,
+        "fire_max_ms": float(max(fire_ms)) if fire_ms else 0.0,
         "rtf": float(res.t_s[-1] / wall),
         "verdict": res.summary.get("landing"),
     }
