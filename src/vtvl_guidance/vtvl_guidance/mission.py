@@ -261,7 +261,10 @@ class Guidance:
 
         def swing(tn, A, t0=t0, fol=fol, scale=scale, t_ig=t_ig):
             n = len(tn) - 1
-            up = BurnPlan(tn, tn, tn, np.column_stack([np.zeros(n), np.zeros(n), A]), A, 0.0, 0.0, "optimal", 0.0)
+            states = np.full((n + 1, 3), np.nan)  # only the means matter to the prediction: straight up, full thrust
+            up = BurnPlan(
+                tn, states, states, np.column_stack([np.zeros(n), np.zeros(n), A]), A, 0.0, 0.0, "optimal", 0.0
+            )
             return self.realiser.predict_swing(
                 up,
                 t0,
@@ -382,7 +385,15 @@ class Guidance:
             self.t_fire = t + offset
             self.thrust.fired(self.t_fire)
             self.phases.fired = True
-            self.fire_log.append({"t_fire_s": self.t_fire, "z_m": float(nav.p_n[2]), "vz_m_s": float(nav.v_n[2])})
+            self.fire_log.append(
+                {
+                    "t_fire_s": self.t_fire,
+                    "z_m": float(nav.p_n[2]),
+                    "vz_m_s": float(nav.v_n[2]),
+                    "tilt_rad": tilt,  # the estimate's, at the decision (the coast tumbles)
+                    "rate_rad_s": float(np.linalg.norm(np.asarray(nav.omega_b, dtype=float)[:2])),
+                }
+            )
         t_ig = self.thrust.t_ignition
         burning = self.fired and t_ig is not None and t < t_ig + self.model.landing_burn_s
         if burning and valid and self.cfg.scheme == "trajectory":

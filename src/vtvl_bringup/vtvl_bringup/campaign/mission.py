@@ -200,6 +200,8 @@ def run_one(spec: MissionSpec) -> dict[str, Any]:
         "surplus_1d_m_s": surplus_1d(plant_v, paths.config_dir()),
         "fired": bool(g is not None and g.fired),
         "fire_altitude_m": g.fire_log[0]["z_m"] if g is not None and g.fire_log else None,
+        "fire_tilt_deg": math.degrees(g.fire_log[0]["tilt_rad"]) if g is not None and g.fire_log else None,
+        "fire_rate_rad_s": g.fire_log[0]["rate_rad_s"] if g is not None and g.fire_log else None,
         "thrust_scale_estimate": g.thrust.scale if g is not None else None,
         "phases": [p for _t, p in g.phases.history] if g is not None else [],
         "solve_ms": solve_ms,
@@ -346,15 +348,20 @@ def write_outputs(result: dict[str, Any], out_dir: str | Path, plots: bool = Tru
         )
         cells = " | ".join(str(b["verdicts"][v]) for v in vd.VERDICTS if v != vd.LANDED)
         lines.append(f"| {rng} | {b['runs']} | {b['landed']} | {cells} |")
-    lines += ["", "| seed | verdict | contact m/s | tilt ° | after burnout s | relifts | miss m | 1-D surplus m/s |"]
-    lines.append("|---|---|---|---|---|---|---|---|")
+    lines += [
+        "",
+        "| seed | verdict | contact m/s | tilt ° | after burnout s | relifts | miss m | 1-D surplus m/s "
+        "| tilt at fire ° | rate at fire rad/s |",
+    ]
+    lines.append("|---|---|---|---|---|---|---|---|---|---|")
     fails = [r for r in result["runs"] if r["verdict"] != vd.LANDED]
 
     for r in fails:
         lines.append(
             f"| {r['seed']} | {r['verdict']} | {f(r['contact_speed_m_s'], '.2f')} | {f(r['contact_tilt_deg'], '.1f')} "
             f"| {f(r['contact_after_burnout_s'], '.3f')} | {r['relifts']} | {f(r['miss_m'], '.1f')} "
-            f"| {f(r.get('surplus_1d_m_s'), '+.2f')} |"
+            f"| {f(r.get('surplus_1d_m_s'), '+.2f')} | {f(r.get('fire_tilt_deg'), '.0f')} "
+            f"| {f(r.get('fire_rate_rad_s'), '.1f')} |"
         )
     lines.append("")
     for r in fails:
