@@ -66,8 +66,10 @@ class TrajectorySection:
         0.17,
         "largest tilt over the upright end of the burn (more leaves it authority over the horizontal velocity)",
     )
-    aim_height_m: float = spec(0.05, "m", 0.0, 2.0, "feet above the ground at burnout (the fall after it is short)")
-    pad_weight_1_s2: float = spec(0.02, "1/s^2", 0.0, 100.0, "cost of the miss distance, (m/s)^2 per m^2")
+    aim_height_m: float = spec(
+        0.04, "m", 0.0, 2.0, "feet above the ground at burnout (the fall after it: 0.89 m/s from 4 cm)"
+    )
+    pad_weight_1_s2: float = spec(0.05, "1/s^2", 0.0, 100.0, "cost of the miss distance, (m/s)^2 per m^2")
     smooth_weight_s2: float = spec(0.01, "s^2", 0.0, 100.0, "cost of changes of the mean thrust acceleration")
     ground_penalty_m_s2: float = spec(2000.0, "m/s^2", 0.0, 1e7, "cost per m of the CG below the ground before burnout")
     end_window_s: float = spec(0.8, "s", 0.05, 5.0, "half the nodes cover this last part of the burn")
@@ -81,16 +83,16 @@ class TrajectorySection:
         True, "-", doc="the plans see the cone's predicted swing (and tilt slew) per interval, not only its mean"
     )
     slew_model: bool = spec(
-        False,
+        True,
         "-",
         doc="the plans and the fire decision see the attitude loop turn the axis from where it points (rate and"
         " gimbal authority) instead of pointing the thrust at will",
     )
     slew_fire: bool = spec(
-        False,
+        True,
         "-",
-        doc="the fire decision's expected costs see the slew too (off: a greedy now-or-next-ticks choice then fires"
-        " early into a tumble)",
+        doc="the fire decision lights the burn in the attitude the tumbling coast predicts, righted by the slew model,"
+        " and waits while that attitude is beyond max_fire_tilt_rad",
     )
     max_fire_tilt_rad: float = spec(
         60.0 * DEG,
