@@ -122,3 +122,37 @@ def test_a_guided_flight_in_process_fires_once_and_follows_the_phases():
     apo_i = int(np.argmax(res.p_n[:, 2]))
     assert np.linalg.norm(res.p_n[apo_i, :2]) < 0.5
     assert math.isfinite(s["touchdown_speed_m_s"])
+
+
+def test_the_fire_gate_waits_out_a_nose_down_fall_until_waiting_no_longer_helps():
+    """The fire decision with the tumble models: from the same descent state, a vehicle falling nose down (150° of
+    tilt, no rate) is not fired while an upright burn would still gain by waiting (the tilt it would light in, from
+    the tumbling coast, is beyond the 60° limit); upright, the same state goes on to the expected-cost comparison.
+    Past the upright optimum (waiting no longer helps) the nose-down vehicle is not held back."""
+    from vtvl_guidance.config import GuidanceConfig
+    from vtvl_guidance.mission import Guidance, NavEstimate
+
+    from vtvl_common.quaternion import rotate
+
+    m = GuidanceModel.from_config(_vehicle(), CONFIG_DIR)
+    g = Guidance(m, GuidanceConfig())
+    assert g.cfg.trajectory.slew_fire
+    th = math.radians(150.0)
+    down = np.array([math.cos(0.5 * th), 0.0, math.sin(0.5 * th), 0.0])
+    up = np.array([1.0, 0.0, 0.0, 0.0])
+
+    def decide(z, vz, q):
+        nav = NavEstimate(7.5, np.array([0.0, 0.0, z]), np.array([0.0, 0.0, vz]), q, np.zeros(3))
+        return g._decide_fire(nav, rotate(q, np.array([0.0, 0.0, 1.0])))
+
+    # the nominal flight's fire state: upright it fires here; nose down it waits (an upright burn would still gain
+    # by waiting a tick, and the burn would light 147° off upright)
+    fire_up, _off, info_up = decide(21.7, -11.0, up)
+    assert fire_up and info_up["tilt_at_ignition_rad"] < math.radians(5.0)
+    fire, _off, info = decide(21.7, -11.0, down)
+    assert info["cost_next"] < info["cost_now"]
+    assert not fire and "expected_now" not in info
+    assert info["tilt_at_ignition_rad"] > g.cfg.trajectory.max_fire_tilt_rad
+    # past the optimum: waiting makes even an upright burn worse, so the gate does not hold the decision back
+    _fire, _off, late = decide(18.0, -12.5, down)
+    assert late["cost_next"] >= late["cost_now"] and "expected_now" in late
