@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from vtvl_guidance.config import PhaseConfig
+from vtvl_guidance.config import GuidanceConfig, PhaseConfig
 from vtvl_guidance.mission import ThrustEstimator
 from vtvl_guidance.model import G, GuidanceModel
 from vtvl_guidance.phases import PHASES, PhaseMachine
@@ -156,3 +156,20 @@ def test_the_fire_gate_waits_out_a_nose_down_fall_until_waiting_no_longer_helps(
     # past the optimum: waiting makes even an upright burn worse, so the gate does not hold the decision back
     _fire, _off, late = decide(18.0, -12.5, down)
     assert late["cost_next"] >= late["cost_now"] and "expected_now" in late
+
+
+def test_each_motor_outcome_of_the_fire_decision_saturates_at_a_failed_landing():
+    """The expected cost's per-outcome loss: the plan's cost itself while small (a soft landing's td²), at most the
+    cap past a failed landing however deep (a weak motor's ground penalty of thousands), and still increasing there
+    so that a fall far from the window orders its fire instants."""
+    from vtvl_guidance.mission import _saturated
+
+    c = GuidanceConfig().trajectory
+    cap = c.expected_cost_cap
+    assert _saturated(0.0, c) == 0.0
+    assert _saturated(0.5, c) == pytest.approx(0.5, rel=0.03)
+    js = [0.0, 1.0, 5.0, 15.0, 60.0, 889.0, 5000.0, 1e6]
+    phi = [_saturated(j, c) for j in js]
+    assert np.all(np.diff(phi) > 0.0)
+    assert _saturated(5000.0, c) < cap + 1.0
+    assert _saturated(math.inf, c) > _saturated(1e6, c)

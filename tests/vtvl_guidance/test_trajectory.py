@@ -88,6 +88,32 @@ def test_the_plan_aims_at_the_pad():
     assert np.linalg.norm(plan.v_n[-1, :2]) < 0.5
 
 
+def test_the_speed_limit_weight_keeps_the_pad_from_buying_a_hard_touchdown():
+    """From a fall the motor only just stops (upright, it reaches the feet at ~1.7 m/s) 10 m off the pad, a heavy
+    pad weight tilts the thrust toward the pad at the cost of the touchdown speed; the speed-limit weight stops that
+    trade past the limit (the plan keeps the harder landing out and accepts the miss). Well inside the limit it
+    changes nothing."""
+    m = _model(aero=False)
+    plans = {}
+    for w in (0.0, 10.0):
+        opt = LandingOptimizer(m, TrajectoryConfig(pad_weight_1_s2=0.2, speed_limit_m_s=1.1, speed_limit_weight=w))
+        plans[w] = opt.solve(0.0, 0.0, [10.0, 0.0, 33.0], [0.0, 0.0, -19.0], [0.0, 0.0, 1.0])
+        assert plans[w].ok
+    free, limited = plans[0.0], plans[10.0]
+    assert free.touchdown_speed_m_s > 2.0  # the pad bought with ~0.5 m/s of touchdown speed
+    assert limited.touchdown_speed_m_s < free.touchdown_speed_m_s - 0.3
+    assert limited.p_n[-1, 0] > free.p_n[-1, 0] + 1.0  # the miss it accepts instead
+    # a surplus state that lands softly either way: the hinge is inactive
+    soft = [
+        LandingOptimizer(m, TrajectoryConfig(speed_limit_m_s=1.5, speed_limit_weight=w)).solve(
+            0.0, 0.0, [2.0, 0.0, 29.5], [0.0, 0.0, -17.0], [0.0, 0.0, 1.0]
+        )
+        for w in (0.0, 10.0)
+    ]
+    assert soft[0].touchdown_speed_m_s < 1.4
+    np.testing.assert_allclose(soft[1].a_n, soft[0].a_n, atol=1e-3)
+
+
 def test_aero_tilt_model_matches_the_plant_aero_at_small_tilt():
     """f_aero(θ) ≈ f0 + κ (1 - cos θ) e_z - λ sin θ e_x (the affine model the optimiser uses): the vertical part, the
     one that decides the shedding, within 10 % at 10°; the lateral part grows faster than sin θ (secant at 14°:
@@ -317,3 +343,66 @@ def test_a_burn_lit_off_upright_loses_vertical_thrust_until_the_loop_rights_it()
         assert np.all(np.abs(sw[8:]) < 1e-9)  # righted within 1.6 s (bang-bang from 160°: 0.75 s)
     assert losses[0] == pytest.approx(0.0, abs=1e-12)
     assert losses[2] < losses[1] < -0.5
+
+
+def test_with_the_loop_lag_the_realised_tilt_follows_the_commanded_one_from_where_the_axis_points():
+    """With ``lag_s`` the plan's realised vertical share is the first-order response to its commands from the axis
+    now (interval means of ``z' = (c_z - z) / τ``, integrated here independently on a fine grid); without a lag the
+    realised and commanded means are the same plan."""
+    m = _model(aero=False)
+    th = 0.5
+    axis = [math.sin(th), 0.0, math.cos(th)]
+    tau = 0.14
+    plan = LandingOptimizer(m, TrajectoryConfig(lag_s=tau)).solve(
+        0.0, 0.0, [0.0, 0.0, 33.0], [0.0, 0.0, -19.0], axis, lag=True
+    )
+    assert plan.ok and plan.c_n is not None
+    cz = plan.c_n[:, 2] / plan.a_max
+    z, zs_mean = math.cos(th), []
+    for k in range(len(cz)):  # exact per interval on a fine grid (forward Euler, 2000 steps)
+        h = (plan.t_s[k + 1] - plan.t_s[k]) / 2000
+        acc = 0.0
+        for _ in range(2000):
+            acc += z * h
+            z += h * (cz[k] - z) / tau
+        zs_mean.append(acc / (plan.t_s[k + 1] - plan.t_s[k]))
+    np.testing.assert_allclose(plan.a_n[:, 2] / plan.a_max, zs_mean, atol=2e-3)
+    assert plan.a_n[0, 2] / plan.a_max[0] < cz[0] - 0.02  # the first interval still lags the command
+    free = LandingOptimizer(m, TrajectoryConfig(lag_s=tau)).solve(0.0, 0.0, [0.0, 0.0, 33.0], [0.0, 0.0, -19.0], axis)
+    assert free.c_n is None and free.a_n[0, 2] / free.a_max[0] > 0.999
+
+
+def test_the_tilt_bound_tapers_to_upright_before_the_upright_end():
+    """Late in a burn with Δv left to shed (2 s in, 3 m up), the plan tilts up to the upright end and then steps back;
+    with ``taper_s`` its tilt stays under the ramp from θ_max down to upright over the last ``taper_s`` before the
+    upright end. From the fire instant of a fall the straight burn would stop high from, it still sheds the surplus."""
+    m = _model(aero=False)
+    t_up = m.landing_burn_s - TrajectoryConfig().upright_s
+    tilts = {}
+    for taper in (0.0, 0.6):
+        cfg = TrajectoryConfig(taper_s=taper)
+        plan = LandingOptimizer(m, cfg).solve(2.0, 0.0, [0.0, 0.0, 3.0], [0.0, 0.0, -3.0], [0.0, 0.0, 1.0])
+        assert plan.ok
+        tilts[taper] = np.arccos(np.clip(plan.a_n[:, 2] / plan.a_max, -1.0, 1.0))  # the shed's tilt (coning too)
+    ramp = cfg.max_tilt_rad * np.clip((t_up - plan.t_s[1:]) / cfg.taper_s, 0.0, 1.0)
+    bound = np.maximum(ramp, cfg.upright_tilt_rad)
+    assert np.all(tilts[0.6] <= bound + 1e-4)
+    assert np.any(tilts[0.0] > bound + math.radians(5.0))  # without it: the step back at the upright end
+    shed = LandingOptimizer(m, cfg).solve(0.0, 0.0, [0.0, 0.0, 29.5], [0.0, 0.0, -17.0], [0.0, 0.0, 1.0])
+    assert shed.ok and shed.touchdown_speed_m_s < 1.5
+
+
+def test_the_plain_tilt_path_runs_through_the_interval_means():
+    """``direction_at`` (the path a plain tilt is flown along, with its rate fed forward): the unit mean at each
+    interval's midpoint, the normalised linear blend between two midpoints, the end intervals' means beyond."""
+    m = _model(aero=False)
+    plan = LandingOptimizer(m, TrajectoryConfig()).solve(0.0, 0.0, [4.0, 0.0, 29.5], [0.0, 0.0, -17.0], [0.0, 0.0, 1.0])
+    assert plan.ok
+    unit = plan.a_n / np.linalg.norm(plan.a_n, axis=1)[:, None]
+    tm = 0.5 * (plan.t_s[1:] + plan.t_s[:-1])
+    for k in (0, 3, len(tm) - 1):
+        np.testing.assert_allclose(plan.direction_at(tm[k]), unit[k], atol=1e-12)
+    w = 0.3
+    blend = (1 - w) * plan.a_n[2] + w * plan.a_n[3]
+    np.testing.assert_allclose(plan.direction_at(tm[2] + w * (tm[3] - tm[2])), blend / np.linalg.norm(blend), atol=1e-9)
+    np.testing.assert_allclose(plan.direction_at(plan.t_s[0]), unit[0], atol=1e-12)

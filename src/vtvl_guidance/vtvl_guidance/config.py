@@ -59,6 +59,13 @@ class TrajectorySection:
         "largest rate of change of the realised tilt (the attitude loop's slew, ~0.45 s for 20 deg)",
     )
     upright_s: float = spec(0.6, "s", 0.0, 3.0, "the thrust points straight up over the last part of the burn (eq. 55)")
+    taper_s: float = spec(
+        0.0,
+        "s",
+        0.0,
+        3.0,
+        "the tilt bound ramps from max_tilt_rad down to upright over this time before the upright end (0: a step)",
+    )
     upright_tilt_rad: float = spec(
         0.5 * DEG,
         "rad",
@@ -70,6 +77,12 @@ class TrajectorySection:
         0.04, "m", 0.0, 2.0, "feet above the ground at burnout (the fall after it: 0.89 m/s from 4 cm)"
     )
     pad_weight_1_s2: float = spec(0.05, "1/s^2", 0.0, 100.0, "cost of the miss distance, (m/s)^2 per m^2")
+    speed_limit_m_s: float = spec(
+        1.4, "m/s", 0.0, 10.0, "planned touchdown speed above which the speed-limit weight applies (legs: 1.5 m/s)"
+    )
+    speed_limit_weight: float = spec(
+        10.0, "-", 0.0, 1e4, "extra cost per (m/s)^2 of planned touchdown speed squared above speed_limit_m_s"
+    )
     smooth_weight_s2: float = spec(0.01, "s^2", 0.0, 100.0, "cost of changes of the mean thrust acceleration")
     ground_penalty_m_s2: float = spec(2000.0, "m/s^2", 0.0, 1e7, "cost per m of the CG below the ground before burnout")
     end_window_s: float = spec(0.8, "s", 0.05, 5.0, "half the nodes cover this last part of the burn")
@@ -102,6 +115,14 @@ class TrajectorySection:
         "with slew_fire: no fire while the axis would light farther than this from upright, until waiting no longer"
         " improves an upright burn",
     )
+    righted_tilt_rad: float = spec(
+        3.0 * DEG,
+        "rad",
+        0.0,
+        0.5,
+        "with slew_model: once the axis has come within this of the command after ignition the plans drop the slew"
+        " model (0: keep it through the burn)",
+    )
     slew_natural_frequency_rad_s: float = spec(
         11.0, "rad/s", 0.5, 100.0, "the attitude loop as the slew model sees it: natural frequency"
     )
@@ -117,12 +138,34 @@ class TrajectorySection:
     disturbance_time_s: float = spec(
         0.0, "s", 0.0, 10.0, "time constant of the measured vertical-acceleration error fed to the plans (0: off)"
     )
+    lag_s: float = spec(
+        0.0,
+        "s",
+        0.0,
+        1.0,
+        "the attitude loop's lag as the plans see it once the axis is righted (first order on the thrust's tilt; 0:"
+        " off, the plans fly plan_lead_s ahead instead)",
+    )
+    rate_feedforward: bool = spec(
+        False,
+        "-",
+        doc="a plain tilt is flown along the plan's path between its intervals with the path's turn rate fed to the"
+        " attitude loop (off: the interval's direction, no rate)",
+    )
     plan_lead_s: float = spec(0.1, "s", 0.0, 1.0, "the thrust direction flown is the plan's this far ahead (loop lag)")
     replan_ticks: int = spec(1, "-", 1, 50, "replan every this many ticks during the burn (1 = 50 Hz)")
     fire_candidates: int = spec(4, "-", 1, 20, "fire instants tried inside the coming tick")
     lookahead_ticks: int = spec(2, "-", 1, 20, "later ticks the fire-now candidate must beat")
     expected_cost_window: float = spec(
         200.0, "m^2/s^2", 0.0, 1e9, "below this nominal cost the fire decision compares expected costs over the scatter"
+    )
+    expected_cost_cap: float = spec(
+        15.0,
+        "m^2/s^2",
+        0.1,
+        1e9,
+        "each motor outcome's cost saturates at this in the expected cost, cap (1 - exp(-J/cap)) (15: about a 1.55"
+        " m/s touchdown with the speed-limit weight, a failed landing however hard)",
     )
     motor_scatter_sigma: float = spec(
         0.02, "-", 0.0, 0.2, "std of the landing motor's impulse (for the expected cost of a fire instant)"
@@ -141,6 +184,8 @@ class TrajectorySection:
             upright_tilt_rad=self.upright_tilt_rad,
             aim_height_m=self.aim_height_m,
             pad_weight_1_s2=self.pad_weight_1_s2,
+            speed_limit_m_s=self.speed_limit_m_s,
+            speed_limit_weight=self.speed_limit_weight,
             smooth_weight_s2=self.smooth_weight_s2,
             ground_penalty_m_s2=self.ground_penalty_m_s2,
             shed_weight_s3=self.shed_weight_s3,
@@ -148,6 +193,8 @@ class TrajectorySection:
             floor_margin_m=self.floor_margin_m,
             cone_rate_rad_s=self.cone_rate_rad_s,
             lead_s=self.lead_s,
+            lag_s=self.lag_s,
+            taper_s=self.taper_s,
         )
 
 

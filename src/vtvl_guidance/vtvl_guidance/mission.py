@@ -34,12 +34,22 @@ from .trajectory import AxisFollower, BurnPlan, ConingRealiser, LandingOptimizer
 __all__ = ["NavEstimate", "GuidanceOutput", "ThrustEstimator", "Guidance"]
 
 _UP = np.array([0.0, 0.0, 1.0])
-#: the axis within this of the command after ignition: the slew is over (:class:`AxisFollower` no longer needed)
-_RIGHTED_RAD = math.radians(3.0)
+_COST_TRACE = 1e-4  # the share of the raw cost kept past the saturation of the fire decision's outcomes
 #: three-point Gauss-Hermite rule for E[f(s)], s ~ N(1, sigma^2): nodes 1 + k sigma, weights
 _GH = ((-math.sqrt(3.0), 1.0 / 6.0), (0.0, 2.0 / 3.0), (math.sqrt(3.0), 1.0 / 6.0))
 #: three-point Gauss-Legendre rule for E[f(d)], d uniform on [-δ, δ]: nodes k δ, weights
 _GL = ((-math.sqrt(0.6), 5.0 / 18.0), (0.0, 4.0 / 9.0), (math.sqrt(0.6), 5.0 / 18.0))
+
+
+def _saturated(cost: float, c) -> float:
+    """A plan's cost as one outcome of the fire decision's expectation: ``cap (1 - exp(-J/cap))`` plus a trace of
+    ``J`` (strictly increasing, so outcomes deep past the cap still order). A weak motor's crash at 10 m/s is no worse
+    a failure than one at 3 m/s; counted in full, its ground penalty outweighed the likely motors and lit the burn
+    early, leaving a surplus the coning could not shed."""
+    cap = c.expected_cost_cap
+    if not math.isfinite(cost):
+        return cap + _COST_TRACE * 1e9
+    return cap * (1.0 - math.exp(-cost / cap)) + _COST_TRACE * cost
 
 
 @dataclass
@@ -280,13 +290,14 @@ class Guidance:
 
     def _expected_cost(self, t_now: float, t_fire: float, nav: NavEstimate, axis: np.ndarray) -> float:
         """Expected cost over the motor's impulse (normal, σ: 3-point Gauss-Hermite) and its ignition delay
-        (uniform ±δ: 3-point Gauss-Legendre), neither known before the motor burns."""
+        (uniform ±δ: 3-point Gauss-Legendre), neither known before the motor burns; each outcome's cost saturates
+        at ``expected_cost_cap`` (:func:`_saturated`)."""
         c = self.cfg.trajectory
         sig, dl = c.motor_scatter_sigma, c.ignition_delay_scatter_s
         scales = _GH if sig > 0.0 else ((0.0, 1.0),)
         delays = _GL if dl > 0.0 else ((0.0, 1.0),)
         return sum(
-            ws * wd * self._cost(t_now, t_fire, nav, axis, 1.0 + ks * sig, kd * dl, slew=c.slew_fire)
+            ws * wd * _saturated(self._cost(t_now, t_fire, nav, axis, 1.0 + ks * sig, kd * dl, slew=c.slew_fire), c)
             for ks, ws in scales
             for kd, wd in delays
         )
@@ -412,8 +423,10 @@ class Guidance:
                     def auth(tt, sc=sc, t_ig=t_ig):
                         return self.cfg.trajectory.slew_authority_factor * self.model.turn_authority(tt - t_ig, sc)
 
+                # with the loop's lag in the plans, their commands are flown as they come (no lead)
+                lag = tc.lag_s > 0.0 and fol is None
                 if tc.cone_feedforward and self.plan is not None and self.plan.ok:
-                    prev, lead = self.plan, tc.plan_lead_s
+                    prev, lead = self.plan, 0.0 if self.plan.c_n is not None else tc.plan_lead_s
 
                     def swing(tn, _A, prev=prev, lead=lead, t=t, axis=axis, fol=fol, auth=auth):
                         return self.realiser.predict_swing(prev, t, self.tick_s, tn, axis, lead, fol, auth)
@@ -435,6 +448,7 @@ class Guidance:
                     warm=self.plan,
                     disturbance_n=self.disturbance_n,
                     swing=swing,
+                    lag=lag,
                 )
                 self.plan_log.append(
                     {
@@ -454,9 +468,22 @@ class Guidance:
                     self.failed_solves += 1
             if self.plan.ok:
                 # the plan a little ahead: the attitude loop takes ~0.1 s to turn the thrust where it is asked
-                a, a_max = self.plan.accel_at(t + 0.5 * self.tick_s + self.cfg.trajectory.plan_lead_s)
+                lead = 0.0 if self.plan.c_n is not None else self.cfg.trajectory.plan_lead_s
+                tq = t + 0.5 * self.tick_s + lead
+                a, a_max = self.plan.accel_at(tq)
                 u, u_dot, tilt_cmd, rho = self.realiser.direction(a, a_max, self.tick_s, axis)
-                if t_ig is not None and t > t_ig and float(np.dot(u, axis)) > math.cos(_RIGHTED_RAD):
+                if self.cfg.trajectory.rate_feedforward and not self.realiser.active:
+                    # a plain tilt: along the plan's path between its intervals, with the path's turn rate fed forward
+                    # (stepped from interval to interval with no rate, the loop trails a ramp back to upright by
+                    # ~0.25 s, and the vertical thrust it loses there comes too late to make up)
+                    u = self.plan.direction_at(tq)
+                    u_dot = (self.plan.direction_at(tq + self.tick_s) - u) / self.tick_s
+                    tilt_cmd = math.acos(float(np.clip(u[2], -1.0, 1.0)))
+                if (
+                    t_ig is not None
+                    and t > t_ig
+                    and float(np.dot(u, axis)) > math.cos(self.cfg.trajectory.righted_tilt_rad)
+                ):
                     self._righted = True
                 info.update(
                     {

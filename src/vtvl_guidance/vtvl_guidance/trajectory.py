@@ -86,6 +86,8 @@ class TrajectoryConfig:
     upright_tilt_rad: float = math.radians(0.5)
     aim_height_m: float = 0.05
     pad_weight_1_s2: float = 0.02
+    speed_limit_m_s: float = 1.4
+    speed_limit_weight: float = 10.0
     smooth_weight_s2: float = 0.01
     ground_penalty_m_s2: float = 2000.0
     shed_weight_s3: float = 1.0
@@ -93,6 +95,8 @@ class TrajectoryConfig:
     floor_margin_m: float = 0.04
     cone_rate_rad_s: float = 3.0
     lead_s: float = 0.1
+    lag_s: float = 0.0
+    taper_s: float = 0.0
 
 
 @dataclass
@@ -110,15 +114,29 @@ class BurnPlan:
     solve_s: float
     ground_violation_m: float = 0.0
     tightness: np.ndarray = field(default_factory=lambda: np.zeros(0))  # |a_k| / A_k
+    c_n: np.ndarray | None = None  # (N, 3) the commanded means (a_n lags them with the loop's lag; None: a_n)
 
     @property
     def ok(self) -> bool:
         return self.status in ("optimal", "optimal_inaccurate")
 
+    @property
+    def commands(self) -> np.ndarray:
+        """The mean thrust accelerations to command (N, 3): the realised ``a_n`` unless the plan models a lag."""
+        return self.a_n if self.c_n is None else self.c_n
+
     def accel_at(self, t_s: float) -> tuple[np.ndarray, float]:
-        """The mean thrust acceleration and its bound over the interval containing ``t_s``."""
+        """The commanded mean thrust acceleration and its bound over the interval containing ``t_s``."""
         k = int(np.clip(np.searchsorted(self.t_s, t_s, side="right") - 1, 0, len(self.a_n) - 1))
-        return self.a_n[k], float(self.a_max[k])
+        return self.commands[k], float(self.a_max[k])
+
+    def direction_at(self, t_s: float) -> np.ndarray:
+        """The commanded thrust direction at ``t_s``, linear between the intervals' midpoints (a unit vector): the
+        path a plain tilt turns along, whose rate the attitude loop is fed."""
+        c = self.commands
+        tm = 0.5 * (self.t_s[1:] + self.t_s[:-1])
+        a = np.array([np.interp(t_s, tm, c[:, j]) for j in range(3)])
+        return a / max(float(np.linalg.norm(a)), 1e-12)
 
 
 def coast(
@@ -197,7 +215,12 @@ class LandingOptimizer:
             "x0": cp.Parameter(6),
             "A": cp.Parameter(n, nonneg=True),
             "invA": cp.Parameter(n, nonneg=True),
-            "zmin": cp.Parameter(n),
+            "cmin": cp.Parameter(n),  # the commanded direction's least vertical share (cos of the largest tilt)
+            "lag_end": cp.Parameter(n, nonneg=True),  # exp(-dt/τ): the realised vertical share carried over
+            "lag_end_c": cp.Parameter(n, nonneg=True),  # 1 - lag_end
+            "lag_mean": cp.Parameter(n, nonneg=True),  # τ/dt (1 - exp(-dt/τ)): its interval mean's carry-over
+            "lag_mean_c": cp.Parameter(n, nonneg=True),  # 1 - lag_mean
+            "z_now": cp.Parameter(),  # the realised vertical share now (cos of the axis' tilt)
             "dt": cp.Parameter(n, nonneg=True),  # interval lengths (finer near burnout)
             "dw": cp.Parameter((n, 3)),  # dt * w0_k (gravity + aero upright)
             "dp": cp.Parameter((n, 3)),  # dt^2/2 * w0_k
@@ -216,18 +239,27 @@ class LandingOptimizer:
         v = cp.Variable((n + 1, 3))
         a = cp.Variable((n, 3))
         s = cp.Variable(n + 1, nonneg=True)
+        cmd = cp.Variable((n, 3))  # commanded mean directions (scaled by tightness)
+        zs = cp.Variable(n + 1)  # the realised vertical share at the nodes
         self._vars = (p, v, a, s)
+        self._cmd = cmd
         cons = [p[0] == P["x0"][:3], v[0] == P["x0"][3:]]
         cons += [v[1:] == v[:-1] + cp.multiply(P["Cv"], a) + P["dw"]]
         cons += [p[1:] == p[:-1] + cp.multiply(P["dt"][:, None], v[:-1]) + cp.multiply(P["Cp"], a) + P["dp"]]
-        cons += [cp.norm(a, 2, axis=1) <= P["A"], a[:, 2] >= P["zmin"]]
-        dirs = cp.multiply(P["invA"][:, None], a)  # mean direction (scaled by tightness)
+        cons += [cp.norm(a, 2, axis=1) <= P["A"]]
+        dirs = cp.multiply(P["invA"][:, None], a)  # realised mean direction (scaled by tightness)
+        # the attitude loop's lag (first order, τ = lag_s) on the vertical share: the realised mean follows the
+        # commanded one from where the axis is now. τ = 0: realised = commanded (lag_* = 0)
+        cons += [cp.norm(cmd, 2, axis=1) <= 1.0, cmd[:, 2] >= P["cmin"], dirs[:, :2] == cmd[:, :2]]
+        cons += [zs[0] == P["z_now"]]
+        cons += [zs[1:] == cp.multiply(P["lag_end"], zs[:-1]) + cp.multiply(P["lag_end_c"], cmd[:, 2])]
+        cons += [dirs[:, 2] == cp.multiply(P["lag_mean"], zs[:-1]) + cp.multiply(P["lag_mean_c"], cmd[:, 2])]
         if n > 1:
-            cons += [cp.norm(dirs[1:] - dirs[:-1], 2, axis=1) <= P["rate"]]
+            cons += [cp.norm(cmd[1:] - cmd[:-1], 2, axis=1) <= P["rate"]]
             # the realised tilt cannot change faster than the attitude loop turns the vehicle: a coning mean keeps
             # its direction while its tilt changes, so eq. 56 on the mean does not bound it; bound the shed
             # 1 - a_z/A = 1 - cos θ instead (|d(1 - cos θ)/dt| <= sin θ_max ω_tilt)
-            cons += [cp.abs(dirs[1:, 2] - dirs[:-1, 2]) <= P["tilt_rate"]]
+            cons += [cp.abs(cmd[1:, 2] - cmd[:-1, 2]) <= P["tilt_rate"]]
         cons += [p[1:n, 2] + s[1:n] >= P["floor"][1:n], p[n, 2] + s[n] >= P["end_floor"]]
         c = self.cfg
         obj = (
@@ -236,6 +268,11 @@ class LandingOptimizer:
             + c.pad_weight_1_s2 * cp.sum_squares(p[n, :2] - P["pad"])
             + c.ground_penalty_m_s2 * cp.sum(s)
         )
+        # the touchdown speed squared above the limit costs extra: the pad term trades touchdown speed for miss
+        # distance, and past the legs' limit that trade loses the landing (a shortfall burn steering 8 m to the pad
+        # touched down 0.3 m/s harder than it needed)
+        td2 = cp.sum_squares(v[n]) + 2.0 * G * (p[n, 2] - P["end_floor"] + c.aim_height_m)  # onto the feet
+        obj = obj + c.speed_limit_weight * cp.pos(td2 - c.speed_limit_m_s**2)
         if n > 1:
             obj = obj + c.smooth_weight_s2 * cp.sum_squares(a[1:] - a[:-1])
         # the vertical thrust given up to tilt or coning, squared and spread over the burn: shed what must be shed,
@@ -303,13 +340,16 @@ class LandingOptimizer:
         warm: BurnPlan | None = None,
         disturbance_n=(0.0, 0.0, 0.0),
         swing=None,
+        lag: bool = False,
     ) -> BurnPlan:
         """Plan the rest of the burn from the state ``(p0, v0)`` at ``t_now_s`` (``t_now_s >= t_ignition_s``; for a
         start before ignition, coast to it first with :func:`coast`).
 
         ``axis_n`` is the current thrust direction (body z); ``warm`` the previous plan (its velocities and tilts
         give the aerodynamic force of this pass); ``disturbance_n`` an acceleration (m/s², n) the model misses, as
-        the guidance measures it, added over the whole horizon."""
+        the guidance measures it, added over the whole horizon. ``lag``: the thrust's tilt follows the commanded one
+        with the loop's lag ``lag_s`` from where ``axis_n`` points now (off while a ``swing`` from the slew model
+        already carries the axis); the plan's ``c_n`` are then the commands, its ``a_n`` what they realise."""
         import cvxpy as cp
 
         m_ = self.model
@@ -334,6 +374,12 @@ class LandingOptimizer:
         # upright: within a small cone about the vertical (the legs take a few degrees at contact), which leaves the
         # last part of the burn the authority to null the horizontal velocity the return to upright leaves behind
         zmin = np.where(upright, A * math.cos(c.upright_tilt_rad), A * math.cos(c.max_tilt_rad))
+        if c.taper_s > 0.0:
+            # the tilt bound tapers to upright over taper_s before the upright end: the attitude loop follows a ramp
+            # down more closely than a late step back to upright, which lags and loses vertical thrust where
+            # nothing can make it up (a thrust that only sheds cannot recover height)
+            ramp = c.max_tilt_rad * np.clip((t_bo - c.upright_s - tn[1:]) / c.taper_s, 0.0, 1.0)
+            zmin = np.maximum(zmin, A * np.cos(np.maximum(ramp, c.upright_tilt_rad)))
         # aerodynamics, affine in the thrust direction, along the previous plan's velocities (or the current one)
         w0 = np.tile([0.0, 0.0, -G], (n, 1))
         coef = np.zeros((n, 3))
@@ -354,7 +400,17 @@ class LandingOptimizer:
         P["x0"].value = np.r_[np.asarray(p0_n, float), np.asarray(v0_n, float)]
         P["A"].value = A
         P["invA"].value = 1.0 / A
-        P["zmin"].value = zmin
+        P["cmin"].value = zmin / A
+        tau = c.lag_s if lag else 0.0
+        if tau > 0.0:
+            e = np.exp(-dt / tau)
+            mlag = tau / dt * (1.0 - e)
+        else:
+            e = mlag = np.zeros(n)
+        P["lag_end"].value, P["lag_end_c"].value = e, 1.0 - e
+        P["lag_mean"].value, P["lag_mean_c"].value = mlag, 1.0 - mlag
+        ax_n = np.asarray(axis_n, dtype=float)
+        P["z_now"].value = float(np.clip(ax_n[2] / max(np.linalg.norm(ax_n), 1e-12), -1.0, 1.0))
         P["dt"].value = dt
         sw = np.zeros((n, 3)) if swing is None else np.asarray(swing(tn, A), dtype=float)
         P["dw"].value = dt[:, None] * w0 + sw
@@ -394,6 +450,7 @@ class LandingOptimizer:
         zN = float(p.value[n, 2])
         td2 = float(vN @ vN) + 2.0 * G * max(zN - floor, 0.0)  # the fall after burnout onto the feet
         tight = np.linalg.norm(a.value, axis=1) / A
+        c_n = A[:, None] * self._cmd.value if tau > 0.0 else None
         return BurnPlan(
             tn,
             p.value.copy(),
@@ -406,6 +463,7 @@ class LandingOptimizer:
             dt_solve,
             float(np.max(s.value)),
             tight,
+            c_n,
         )
 
 
@@ -557,7 +615,7 @@ class ConingRealiser:
         t = t0_s + dt_s * np.arange(steps)
         ka = np.clip(np.searchsorted(plan.t_s, t + 0.5 * dt_s + lead_s, side="right") - 1, 0, len(plan.a_n) - 1)
         kout = np.clip(np.searchsorted(tn, t + 0.5 * dt_s, side="right") - 1, 0, len(out) - 1)
-        a_n = plan.a_n[ka].tolist()
+        a_n = plan.commands[ka].tolist()  # the realiser runs on the commands; the swing is about their mean
         a_max = plan.a_max[ka].tolist()
         cx, cy, cz = (float(c) for c in axis_n)
         acc = out.tolist()
