@@ -215,12 +215,7 @@ class LandingOptimizer:
             "x0": cp.Parameter(6),
             "A": cp.Parameter(n, nonneg=True),
             "invA": cp.Parameter(n, nonneg=True),
-            "cmin": cp.Parameter(n),  # the commanded direction's least vertical share (cos of the largest tilt)
-            "lag_end": cp.Parameter(n, nonneg=True),  # exp(-dt/τ): the realised vertical share carried over
-            "lag_end_c": cp.Parameter(n, nonneg=True),  # 1 - lag_end
-            "lag_mean": cp.Parameter(n, nonneg=True),  # τ/dt (1 - exp(-dt/τ)): its interval mean's carry-over
-            "lag_mean_c": cp.Parameter(n, nonneg=True),  # 1 - lag_mean
-            "z_now": cp.Parameter(),  # the realised vertical share now (cos of the axis' tilt)
+            "zmin": cp.Parameter(n),  # the least vertical thrust (A cos of the largest tilt)
             "dt": cp.Parameter(n, nonneg=True),  # interval lengths (finer near burnout)
             "dw": cp.Parameter((n, 3)),  # dt * w0_k (gravity + aero upright)
             "dp": cp.Parameter((n, 3)),  # dt^2/2 * w0_k
@@ -234,26 +229,39 @@ class LandingOptimizer:
             "sqdt": cp.Parameter(n, nonneg=True),
             "Asq": cp.Parameter(n),  # A_k sqrt(dt_k)
         }
+        # the attitude loop's lag (lag_s > 0) is built in only when asked: it adds a command per node and its cone
+        self._lag = self.cfg.lag_s > 0.0
+        if self._lag:
+            P["cmin"] = cp.Parameter(n)  # the commanded direction's least vertical share (cos of the largest tilt)
+            P["lag_end"] = cp.Parameter(n, nonneg=True)  # exp(-dt/τ): the realised vertical share carried over
+            P["lag_end_c"] = cp.Parameter(n, nonneg=True)  # 1 - lag_end
+            P["lag_mean"] = cp.Parameter(n, nonneg=True)  # τ/dt (1 - exp(-dt/τ)): its interval mean's carry-over
+            P["lag_mean_c"] = cp.Parameter(n, nonneg=True)  # 1 - lag_mean
+            P["z_now"] = cp.Parameter()  # the realised vertical share now (cos of the axis' tilt)
         self.P = P
         p = cp.Variable((n + 1, 3))
         v = cp.Variable((n + 1, 3))
         a = cp.Variable((n, 3))
         s = cp.Variable(n + 1, nonneg=True)
-        cmd = cp.Variable((n, 3))  # commanded mean directions (scaled by tightness)
-        zs = cp.Variable(n + 1)  # the realised vertical share at the nodes
         self._vars = (p, v, a, s)
-        self._cmd = cmd
         cons = [p[0] == P["x0"][:3], v[0] == P["x0"][3:]]
         cons += [v[1:] == v[:-1] + cp.multiply(P["Cv"], a) + P["dw"]]
         cons += [p[1:] == p[:-1] + cp.multiply(P["dt"][:, None], v[:-1]) + cp.multiply(P["Cp"], a) + P["dp"]]
         cons += [cp.norm(a, 2, axis=1) <= P["A"]]
         dirs = cp.multiply(P["invA"][:, None], a)  # realised mean direction (scaled by tightness)
-        # the attitude loop's lag (first order, τ = lag_s) on the vertical share: the realised mean follows the
-        # commanded one from where the axis is now. τ = 0: realised = commanded (lag_* = 0)
-        cons += [cp.norm(cmd, 2, axis=1) <= 1.0, cmd[:, 2] >= P["cmin"], dirs[:, :2] == cmd[:, :2]]
-        cons += [zs[0] == P["z_now"]]
-        cons += [zs[1:] == cp.multiply(P["lag_end"], zs[:-1]) + cp.multiply(P["lag_end_c"], cmd[:, 2])]
-        cons += [dirs[:, 2] == cp.multiply(P["lag_mean"], zs[:-1]) + cp.multiply(P["lag_mean_c"], cmd[:, 2])]
+        if self._lag:
+            # the attitude loop's lag (first order, τ = lag_s) on the vertical share: the realised mean follows the
+            # commanded one from where the axis is now; a solve without ``lag`` sets lag_* = 0 (realised = command)
+            cmd = cp.Variable((n, 3))  # commanded mean directions (scaled by tightness)
+            zs = cp.Variable(n + 1)  # the realised vertical share at the nodes
+            self._cmd = cmd
+            cons += [cp.norm(cmd, 2, axis=1) <= 1.0, cmd[:, 2] >= P["cmin"], dirs[:, :2] == cmd[:, :2]]
+            cons += [zs[0] == P["z_now"]]
+            cons += [zs[1:] == cp.multiply(P["lag_end"], zs[:-1]) + cp.multiply(P["lag_end_c"], cmd[:, 2])]
+            cons += [dirs[:, 2] == cp.multiply(P["lag_mean"], zs[:-1]) + cp.multiply(P["lag_mean_c"], cmd[:, 2])]
+        else:
+            cmd = dirs
+            cons += [a[:, 2] >= P["zmin"]]
         if n > 1:
             cons += [cp.norm(cmd[1:] - cmd[:-1], 2, axis=1) <= P["rate"]]
             # the realised tilt cannot change faster than the attitude loop turns the vehicle: a coning mean keeps
@@ -400,17 +408,17 @@ class LandingOptimizer:
         P["x0"].value = np.r_[np.asarray(p0_n, float), np.asarray(v0_n, float)]
         P["A"].value = A
         P["invA"].value = 1.0 / A
-        P["cmin"].value = zmin / A
-        tau = c.lag_s if lag else 0.0
-        if tau > 0.0:
-            e = np.exp(-dt / tau)
-            mlag = tau / dt * (1.0 - e)
+        tau = c.lag_s if lag and self._lag else 0.0
+        if self._lag:
+            P["cmin"].value = zmin / A
+            e = np.exp(-dt / tau) if tau > 0.0 else np.zeros(n)
+            mlag = tau / dt * (1.0 - e) if tau > 0.0 else np.zeros(n)
+            P["lag_end"].value, P["lag_end_c"].value = e, 1.0 - e
+            P["lag_mean"].value, P["lag_mean_c"].value = mlag, 1.0 - mlag
+            ax_n = np.asarray(axis_n, dtype=float)
+            P["z_now"].value = float(np.clip(ax_n[2] / max(np.linalg.norm(ax_n), 1e-12), -1.0, 1.0))
         else:
-            e = mlag = np.zeros(n)
-        P["lag_end"].value, P["lag_end_c"].value = e, 1.0 - e
-        P["lag_mean"].value, P["lag_mean_c"].value = mlag, 1.0 - mlag
-        ax_n = np.asarray(axis_n, dtype=float)
-        P["z_now"].value = float(np.clip(ax_n[2] / max(np.linalg.norm(ax_n), 1e-12), -1.0, 1.0))
+            P["zmin"].value = zmin
         P["dt"].value = dt
         sw = np.zeros((n, 3)) if swing is None else np.asarray(swing(tn, A), dtype=float)
         P["dw"].value = dt[:, None] * w0 + sw
