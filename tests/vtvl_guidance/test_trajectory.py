@@ -329,6 +329,7 @@ def test_the_turn_authority_is_the_gimbal_moment_over_the_inertia():
 def test_a_burn_lit_off_upright_loses_vertical_thrust_until_the_loop_rights_it():
     """The upright plan's swing through the slew model: none from upright; from 60° and from nose-down a vertical
     loss (negative), larger from farther, and the loss is over within the first intervals (the loop rights it)."""
+    from vtvl_guidance.model import TurnAuthority
     from vtvl_guidance.trajectory import AxisFollower, BurnPlan
 
     tn = np.linspace(0.0, 3.0, 16)
@@ -338,7 +339,9 @@ def test_a_burn_lit_off_upright_loses_vertical_thrust_until_the_loop_rights_it()
     losses = []
     for th0 in (0.0, math.radians(60.0), math.radians(160.0)):
         ax = np.array([math.sin(th0), 0.0, math.cos(th0)])
-        sw = r.predict_swing(up, 0.0, 0.02, tn, ax, 0.0, AxisFollower(ax, [0.0, 0.0, 0.0]), lambda t: 20.0)
+        sw = r.predict_swing(
+            up, 0.0, 0.02, tn, ax, 0.0, AxisFollower(ax, [0.0, 0.0, 0.0]), TurnAuthority(constant=20.0)
+        )
         losses.append(float(sw[:, 2].sum()))
         assert np.all(np.abs(sw[8:]) < 1e-9)  # righted within 1.6 s (bang-bang from 160°: 0.75 s)
     assert losses[0] == pytest.approx(0.0, abs=1e-12)
@@ -406,3 +409,18 @@ def test_the_plain_tilt_path_runs_through_the_interval_means():
     blend = (1 - w) * plan.a_n[2] + w * plan.a_n[3]
     np.testing.assert_allclose(plan.direction_at(tm[2] + w * (tm[3] - tm[2])), blend / np.linalg.norm(blend), atol=1e-9)
     np.testing.assert_allclose(plan.direction_at(plan.t_s[0]), unit[0], atol=1e-12)
+
+
+def test_a_non_finite_state_is_a_failed_solve_and_a_misshapen_parameter_is_refused():
+    """The parameters are set without cvxpy's per-assignment check: a NaN in the state must still come out as a
+    failed plan (the guidance flies on its last good one), not an exception or a plan, and a value of the wrong
+    shape must be refused by name."""
+    from vtvl_guidance.trajectory import _assign
+
+    opt = LandingOptimizer(_model(), TrajectoryConfig(nodes=20))
+    plan = opt.solve(0.0, 0.0, [0.0, 0.0, float("nan")], [0.0, 0.0, -12.0], [0.0, 0.0, 1.0])
+    assert not plan.ok and plan.status == "nonfinite_input" and math.isinf(plan.cost)
+    good = opt.solve(0.0, 0.0, [0.0, 0.0, 20.0], [0.0, 0.0, -12.0], [0.0, 0.0, 1.0])
+    assert good.ok and np.all(np.isfinite(good.p_n))  # the refused solve left nothing behind
+    with pytest.raises(ValueError, match="x0"):
+        _assign(opt.P["x0"], np.zeros(5))

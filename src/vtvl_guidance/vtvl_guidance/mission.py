@@ -18,6 +18,7 @@ axis is left where it is (the shortest rotation from the current attitude).
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from dataclasses import dataclass, field
@@ -206,8 +207,18 @@ class Guidance:
         q = np.array([1.0, 0.0, 0.0, 0.0])
         self._attitude_for(q, np.array([0.1, 0.0, 1.0]), np.array([0.0, 0.1, 0.0]))
         t_ig = 1.0
-        self.opt.solve(t_ig, t_ig, np.array([0.0, 0.0, 30.0]), np.array([0.0, 0.0, -17.0]), _UP)
+        plan = self.opt.solve(t_ig, t_ig, np.array([0.0, 0.0, 30.0]), np.array([0.0, 0.0, -17.0]), _UP)
         self.opt.solve_times_s.clear()
+        # the swing prediction's compiled loop, with and without the slew model, and the realiser's own step
+        realiser = copy.copy(self.realiser)
+        realiser._st = realiser._st.copy()
+        fol = AxisFollower(np.array([0.3, 0.0, 0.95]), np.array([0.0, 1.0, 0.0]))
+        if plan.ok:
+            realiser.predict_swing(plan, t_ig, self.tick_s, plan.t_s, _UP, 0.0)
+            realiser.predict_swing(
+                plan, t_ig, self.tick_s, plan.t_s, _UP, 0.0, fol, self.model.turn_authority_law(t_ig)
+            )
+        realiser.direction(np.array([1.0, 0.0, 10.0]), 12.0, self.tick_s, _UP)
         self.thrust.update([], np.zeros(3), _UP, 0.0)
 
     # -- helpers -----------------------------------------------------------------------------------------
@@ -266,10 +277,9 @@ class Guidance:
 
     def _upright_swing(self, t0: float, fol: AxisFollower, scale: float, t_ig: float):
         """The swing of a burn whose plan is not known yet: the loop turning the axis upright from ``fol``."""
-        m_ = self.model
-        k_auth = self.cfg.trajectory.slew_authority_factor
+        auth = self.model.turn_authority_law(t_ig, scale, self.cfg.trajectory.slew_authority_factor)
 
-        def swing(tn, A, t0=t0, fol=fol, scale=scale, t_ig=t_ig):
+        def swing(tn, A, t0=t0, fol=fol, auth=auth):
             n = len(tn) - 1
             states = np.full((n + 1, 3), np.nan)  # only the means matter to the prediction: straight up, full thrust
             up = BurnPlan(
@@ -283,7 +293,7 @@ class Guidance:
                 np.array(fol.r),
                 0.0,
                 fol,
-                lambda t: k_auth * m_.turn_authority(t - t_ig, scale),
+                auth,
             )
 
         return swing
@@ -418,10 +428,7 @@ class Guidance:
                 fol = self._follower(nav, axis) if tc.slew_model and not self._righted else None
                 auth = None
                 if fol is not None:
-                    sc = self.thrust.scale
-
-                    def auth(tt, sc=sc, t_ig=t_ig):
-                        return self.cfg.trajectory.slew_authority_factor * self.model.turn_authority(tt - t_ig, sc)
+                    auth = self.model.turn_authority_law(t_ig, self.thrust.scale, tc.slew_authority_factor)
 
                 # with the loop's lag in the plans, their commands are flown as they come (no lead)
                 lag = tc.lag_s > 0.0 and fol is None

@@ -24,12 +24,66 @@ from vtvl_common.earth import G0_M_S2
 from vtvl_common.vehicle.aero import aero_forces_moments, aero_params
 from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_common.vehicle.massprops import mass_properties, massprops_params
-from vtvl_common.vehicle.motor import EngMotor, load_motors
+from vtvl_common.vehicle.motor import EngMotor, impulse_at, load_motors, thrust_at
 
-__all__ = ["GuidanceModel", "G"]
+__all__ = ["GuidanceModel", "G", "TurnAuthority"]
 
 G = G0_M_S2
 _UP = np.array([0.0, 0.0, 1.0])
+
+
+@njit(cache=True)
+def turn_authority_at(tau_s, scale, time_s, thrust_n, cum_impulse_ns, ascent_impulse_ns, mp, gimbal_sin, pivot_m):
+    """The gimbal's angular-acceleration bound on the body axis (rad/s²) ``tau_s`` after landing ignition: the
+    landing thrust (its curve times ``scale``) at the gimbal limit, across the arm from the pivot to the CG, over the
+    transverse inertia; 0 while the motor does not burn. Scalar and compiled: the swing prediction bounds every tick
+    with it (:meth:`GuidanceModel.turn_authority`)."""
+    thrust = scale * thrust_at(tau_s, time_s, thrust_n)
+    if thrust <= 0.0:
+        return 0.0
+    imp = impulse_at(max(tau_s, 0.0), time_s, thrust_n, cum_impulse_ns)
+    _m, cg, it, _ia = mass_properties(ascent_impulse_ns, imp, mp)
+    return thrust * gimbal_sin * max(cg - pivot_m, 0.0) / it
+
+
+@dataclass(frozen=True)
+class TurnAuthority:
+    """``factor`` times the model's turn authority at ``t - t_ignition_s`` for an impulse ``scale``
+    (:meth:`GuidanceModel.turn_authority_law`), or a ``constant`` (``model`` None): the angular-acceleration bound
+    the swing prediction's attitude loop works under, in a form its compiled loop evaluates."""
+
+    factor: float = 1.0
+    t_ignition_s: float = 0.0
+    scale: float = 1.0
+    model: GuidanceModel | None = None
+    constant: float = 0.0
+
+    def __call__(self, t_s: float) -> float:
+        if self.model is None:
+            return self.constant
+        return self.factor * self.model.turn_authority(t_s - self.t_ignition_s, self.scale)
+
+    def kernel_args(self) -> tuple:
+        """``(mode, factor, t_ig, scale, time_s, thrust_n, cum_impulse_ns, ascent_impulse_ns, mp, gimbal_sin,
+        pivot_m, constant)`` for the compiled prediction (mode 0: the constant, 1: the motor's law)."""
+        m = self.model
+        if m is None or m.landing is None:
+            z = np.zeros(2)
+            return (0, 0.0, 0.0, 1.0, z, z, z, 0.0, m._mp if m is not None else z, 0.0, 0.0, self.constant)
+        return (
+            1,
+            float(self.factor),
+            float(self.t_ignition_s),
+            float(self.scale),
+            m.landing.time_s,
+            m.landing.thrust_n,
+            m.landing.cum_impulse_ns,
+            m.ascent_impulse_ns,
+            m._mp,
+            m._gimbal_sin,
+            m._pivot_from_tail_m,
+            0.0,
+        )
 
 
 @njit(cache=True)
@@ -123,12 +177,25 @@ class GuidanceModel:
         """The largest angular acceleration (rad/s²) the gimbal gives the body axis ``tau_s`` after landing ignition:
         the thrust at the gimbal limit, across the arm from the pivot to the CG, over the transverse inertia (0 while
         the motor does not burn: the axis then turns freely)."""
-        thrust = float(self.landing_thrust(float(tau_s), scale))
-        if thrust <= 0.0:
+        if self.landing is None:
             return 0.0
-        imp = float(self.landing_impulse(max(float(tau_s), 0.0), 1.0))
-        _m, cg, it, _ia = mass_properties(self.ascent_impulse_ns, imp, self._mp)
-        return thrust * self._gimbal_sin * max(float(cg) - self._pivot_from_tail_m, 0.0) / float(it)
+        return float(
+            turn_authority_at(
+                float(tau_s),
+                float(scale),
+                self.landing.time_s,
+                self.landing.thrust_n,
+                self.landing.cum_impulse_ns,
+                self.ascent_impulse_ns,
+                self._mp,
+                self._gimbal_sin,
+                self._pivot_from_tail_m,
+            )
+        )
+
+    def turn_authority_law(self, t_ignition_s: float, scale: float = 1.0, factor: float = 1.0) -> TurnAuthority:
+        """:meth:`turn_authority` over absolute time for a motor lit at ``t_ignition_s``, times ``factor``."""
+        return TurnAuthority(float(factor), float(t_ignition_s), float(scale), self)
 
     def landing_thrust(self, tau_s: float | np.ndarray, scale: float = 1.0) -> np.ndarray:
         """Landing-motor thrust ``tau_s`` after its ignition, N (0 before ignition and after burnout)."""

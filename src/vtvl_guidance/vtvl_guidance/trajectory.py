@@ -49,15 +49,15 @@ coming tick) is at least as good as every later candidate in the worst case over
 
 from __future__ import annotations
 
-import copy
 import math
 import time
 import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
-from .model import G, GuidanceModel
+from .model import G, GuidanceModel, TurnAuthority, turn_authority_at
 
 __all__ = [
     "AxisFollower",
@@ -97,6 +97,17 @@ class TrajectoryConfig:
     lead_s: float = 0.1
     lag_s: float = 0.0
     taper_s: float = 0.0
+
+
+def _assign(param, value) -> None:
+    """Set a cvxpy parameter's value without cvxpy's per-assignment check of its attributes (a projection and an
+    ``allclose`` per parameter, ~1 ms of every replan across the ~20 parameters). The values are built here to the
+    parameters' shapes and signs (the nonnegative ones are lengths, rates and thrust bounds); the shape is checked
+    here, and :meth:`LandingOptimizer.solve` refuses a non-finite value as a failed solve."""
+    val = np.asarray(value, dtype=float)
+    if val.shape != param.shape:
+        raise ValueError(f"landing program: parameter {param.name()} has shape {param.shape}, got {val.shape}")
+    param.save_value(val)
 
 
 @dataclass
@@ -212,32 +223,40 @@ class LandingOptimizer:
         n = self.cfg.nodes
         self.n = n
         P = {
-            "x0": cp.Parameter(6),
-            "A": cp.Parameter(n, nonneg=True),
-            "invA": cp.Parameter(n, nonneg=True),
-            "zmin": cp.Parameter(n),  # the least vertical thrust (A cos of the largest tilt)
-            "dt": cp.Parameter(n, nonneg=True),  # interval lengths (finer near burnout)
-            "dw": cp.Parameter((n, 3)),  # dt * w0_k (gravity + aero upright)
-            "dp": cp.Parameter((n, 3)),  # dt^2/2 * w0_k
-            "Cv": cp.Parameter((n, 3)),  # dt * (1 + c_k): thrust plus its aero coupling, per axis
-            "Cp": cp.Parameter((n, 3)),  # dt^2/2 * (1 + c_k)
-            "rate": cp.Parameter(max(n - 1, 1), nonneg=True),
-            "tilt_rate": cp.Parameter(max(n - 1, 1), nonneg=True),
-            "floor": cp.Parameter(n + 1),  # per node: feet on the ground, plus the tilt margin while tilted
-            "end_floor": cp.Parameter(),
-            "pad": cp.Parameter(2),
-            "sqdt": cp.Parameter(n, nonneg=True),
-            "Asq": cp.Parameter(n),  # A_k sqrt(dt_k)
+            "x0": cp.Parameter(6, name="x0"),
+            "A": cp.Parameter(n, nonneg=True, name="A"),
+            "invA": cp.Parameter(n, nonneg=True, name="invA"),
+            "zmin": cp.Parameter(n, name="zmin"),  # the least vertical thrust (A cos of the largest tilt)
+            "dt": cp.Parameter(n, nonneg=True, name="dt"),  # interval lengths (finer near burnout)
+            "dw": cp.Parameter((n, 3), name="dw"),  # dt * w0_k (gravity + aero upright)
+            "dp": cp.Parameter((n, 3), name="dp"),  # dt^2/2 * w0_k
+            "Cv": cp.Parameter((n, 3), name="Cv"),  # dt * (1 + c_k): thrust plus its aero coupling, per axis
+            "Cp": cp.Parameter((n, 3), name="Cp"),  # dt^2/2 * (1 + c_k)
+            "rate": cp.Parameter(max(n - 1, 1), nonneg=True, name="rate"),
+            "tilt_rate": cp.Parameter(max(n - 1, 1), nonneg=True, name="tilt_rate"),
+            "floor": cp.Parameter(
+                n + 1, name="floor"
+            ),  # per node: feet on the ground, plus the tilt margin while tilted
+            "end_floor": cp.Parameter(name="end_floor"),
+            "pad": cp.Parameter(2, name="pad"),
+            "sqdt": cp.Parameter(n, nonneg=True, name="sqdt"),
+            "Asq": cp.Parameter(n, name="Asq"),  # A_k sqrt(dt_k)
         }
         # the attitude loop's lag (lag_s > 0) is built in only when asked: it adds a command per node and its cone
         self._lag = self.cfg.lag_s > 0.0
         if self._lag:
-            P["cmin"] = cp.Parameter(n)  # the commanded direction's least vertical share (cos of the largest tilt)
-            P["lag_end"] = cp.Parameter(n, nonneg=True)  # exp(-dt/τ): the realised vertical share carried over
-            P["lag_end_c"] = cp.Parameter(n, nonneg=True)  # 1 - lag_end
-            P["lag_mean"] = cp.Parameter(n, nonneg=True)  # τ/dt (1 - exp(-dt/τ)): its interval mean's carry-over
-            P["lag_mean_c"] = cp.Parameter(n, nonneg=True)  # 1 - lag_mean
-            P["z_now"] = cp.Parameter()  # the realised vertical share now (cos of the axis' tilt)
+            P["cmin"] = cp.Parameter(
+                n, name="cmin"
+            )  # the commanded direction's least vertical share (cos of the largest tilt)
+            P["lag_end"] = cp.Parameter(
+                n, nonneg=True, name="lag_end"
+            )  # exp(-dt/τ): the realised vertical share carried over
+            P["lag_end_c"] = cp.Parameter(n, nonneg=True, name="lag_end_c")  # 1 - lag_end
+            P["lag_mean"] = cp.Parameter(
+                n, nonneg=True, name="lag_mean"
+            )  # τ/dt (1 - exp(-dt/τ)): its interval mean's carry-over
+            P["lag_mean_c"] = cp.Parameter(n, nonneg=True, name="lag_mean_c")  # 1 - lag_mean
+            P["z_now"] = cp.Parameter(name="z_now")  # the realised vertical share now (cos of the axis' tilt)
         self.P = P
         p = cp.Variable((n + 1, 3))
         v = cp.Variable((n + 1, 3))
@@ -405,29 +424,31 @@ class LandingOptimizer:
             # f_aero = f0 + kappa (1 - a_z / A) e_z - lam a_xy / A
             coef[k] = [-lam / (mk * A[k]), -lam / (mk * A[k]), -kappa / (mk * A[k])]
         P = self.P
-        P["x0"].value = np.r_[np.asarray(p0_n, float), np.asarray(v0_n, float)]
-        P["A"].value = A
-        P["invA"].value = 1.0 / A
+        _assign(P["x0"], np.r_[np.asarray(p0_n, float), np.asarray(v0_n, float)])
+        _assign(P["A"], A)
+        _assign(P["invA"], 1.0 / A)
         tau = c.lag_s if lag and self._lag else 0.0
         if self._lag:
-            P["cmin"].value = zmin / A
+            _assign(P["cmin"], zmin / A)
             e = np.exp(-dt / tau) if tau > 0.0 else np.zeros(n)
             mlag = tau / dt * (1.0 - e) if tau > 0.0 else np.zeros(n)
-            P["lag_end"].value, P["lag_end_c"].value = e, 1.0 - e
-            P["lag_mean"].value, P["lag_mean_c"].value = mlag, 1.0 - mlag
+            _assign(P["lag_end"], e)
+            _assign(P["lag_end_c"], 1.0 - e)
+            _assign(P["lag_mean"], mlag)
+            _assign(P["lag_mean_c"], 1.0 - mlag)
             ax_n = np.asarray(axis_n, dtype=float)
-            P["z_now"].value = float(np.clip(ax_n[2] / max(np.linalg.norm(ax_n), 1e-12), -1.0, 1.0))
+            _assign(P["z_now"], float(np.clip(ax_n[2] / max(np.linalg.norm(ax_n), 1e-12), -1.0, 1.0)))
         else:
-            P["zmin"].value = zmin
-        P["dt"].value = dt
+            _assign(P["zmin"], zmin)
+        _assign(P["dt"], dt)
         sw = np.zeros((n, 3)) if swing is None else np.asarray(swing(tn, A), dtype=float)
-        P["dw"].value = dt[:, None] * w0 + sw
-        P["dp"].value = 0.5 * (dt * dt)[:, None] * w0 + 0.5 * dt[:, None] * sw
-        P["Cv"].value = dt[:, None] * (1.0 + coef)
-        P["Cp"].value = 0.5 * (dt * dt * hold)[:, None] * (1.0 + coef)
+        _assign(P["dw"], dt[:, None] * w0 + sw)
+        _assign(P["dp"], 0.5 * (dt * dt)[:, None] * w0 + 0.5 * dt[:, None] * sw)
+        _assign(P["Cv"], dt[:, None] * (1.0 + coef))
+        _assign(P["Cp"], 0.5 * (dt * dt * hold)[:, None] * (1.0 + coef))
         dt_mid = 0.5 * (dt[1:] + dt[:-1]) if n > 1 else dt
-        P["rate"].value = c.max_turn_rate_rad_s * dt_mid
-        P["tilt_rate"].value = math.sin(c.max_tilt_rad) * c.max_tilt_rate_rad_s * dt_mid
+        _assign(P["rate"], c.max_turn_rate_rad_s * dt_mid)
+        _assign(P["tilt_rate"], math.sin(c.max_tilt_rad) * c.max_tilt_rate_rad_s * dt_mid)
         floor = m_.standing_cg_height(cg_end)
         # a tilted vehicle reaches the ground first with a foot R sin(tilt) lower: keep that clear while the plan
         # may tilt (the last nodes are upright)
@@ -435,19 +456,22 @@ class LandingOptimizer:
         up_margin = m_.feet_radius_m * math.sin(c.upright_tilt_rad)
         up_node = np.r_[False, upright]
         # and a margin for what the plan cannot know (the attitude loop's lag returning upright, gimbal losses)
-        P["floor"].value = floor + c.floor_margin_m + np.where(up_node, up_margin, tilt_margin)
-        P["end_floor"].value = floor + c.aim_height_m
-        P["pad"].value = np.asarray(pad_xy, dtype=float)
-        P["sqdt"].value = np.sqrt(dt)
-        P["Asq"].value = A * np.sqrt(dt)
+        _assign(P["floor"], floor + c.floor_margin_m + np.where(up_node, up_margin, tilt_margin))
+        _assign(P["end_floor"], floor + c.aim_height_m)
+        _assign(P["pad"], np.asarray(pad_xy, dtype=float))
+        _assign(P["sqdt"], np.sqrt(dt))
+        _assign(P["Asq"], A * np.sqrt(dt))
         t_start = time.perf_counter()
-        try:
-            with warnings.catch_warnings():  # "inaccurate" is reported in the status (and accepted)
-                warnings.simplefilter("ignore", UserWarning)
-                self.problem.solve(solver=cp.CLARABEL, warm_start=False)
-            status = self.problem.status
-        except cp.error.SolverError:
-            status = "solver_error"
+        if not all(q.value is None or np.all(np.isfinite(q.value)) for q in P.values()):
+            status = "nonfinite_input"  # a NaN state or model value: a failed solve (the last good plan flies on)
+        else:
+            try:
+                with warnings.catch_warnings():  # "inaccurate" is reported in the status (and accepted)
+                    warnings.simplefilter("ignore", UserWarning)
+                    self.problem.solve(solver=cp.CLARABEL, warm_start=False)
+                status = self.problem.status
+            except cp.error.SolverError:
+                status = "solver_error"
         dt_solve = time.perf_counter() - t_start
         self.solve_times_s.append(dt_solve)
         p, v, a, s = self._vars
@@ -484,16 +508,69 @@ def _axis_from(a: np.ndarray, tilt_cos: float) -> np.ndarray:
     return np.array([s * a[0] / h, s * a[1] / h, tilt_cos])
 
 
-def _cross_div(a, b, dt):
-    """``a × b / dt`` for 3-tuples: the rate that turns unit ``a`` into ``b`` over ``dt``."""
-    return ((a[1] * b[2] - a[2] * b[1]) / dt, (a[2] * b[0] - a[0] * b[2]) / dt, (a[0] * b[1] - a[1] * b[0]) / dt)
+@njit(cache=True)
+def _follower_step(st, ux, uy, uz, wux, wuy, wuz, kp, kd, alpha_max, dt_s):
+    """:meth:`AxisFollower.step` on its state ``st = [r (3), w (3), settled]`` (updated in place); returns the axis
+    over the tick. Compiled: the swing prediction runs it every tick of every prediction."""
+    rx, ry, rz = st[0], st[1], st[2]
+    wx, wy, wz = st[3], st[4], st[5]
+    cx, cy, cz = ry * uz - rz * uy, rz * ux - rx * uz, rx * uy - ry * ux
+    sn = math.sqrt(cx * cx + cy * cy + cz * cz)
+    c = rx * ux + ry * uy + rz * uz
+    ang = math.atan2(sn, c)
+    if sn > 1e-9:
+        ex, ey, ez = ang * cx / sn, ang * cy / sn, ang * cz / sn
+    elif c < 0.0:  # pointing opposite: turn about any axis across it
+        if abs(rx) < 0.9:
+            px, py, pz = 0.0, rz, -ry
+        else:
+            px, py, pz = -rz, 0.0, rx
+        pn = math.sqrt(px * px + py * py + pz * pz)
+        ex, ey, ez = math.pi * px / pn, math.pi * py / pn, math.pi * pz / pn
+    else:
+        ex = ey = ez = 0.0
+    dwx, dwy, dwz = wux - wx, wuy - wy, wuz - wz
+    alx = kp * ex + kd * dwx
+    aly = kp * ey + kd * dwy
+    alz = kp * ez + kd * dwz
+    # only the part across the axis turns it
+    d = alx * rx + aly * ry + alz * rz
+    alx, aly, alz = alx - d * rx, aly - d * ry, alz - d * rz
+    an = math.sqrt(alx * alx + aly * aly + alz * alz)
+    if an > alpha_max:
+        k = alpha_max / an if an > 0.0 else 0.0
+        alx, aly, alz = k * alx, k * aly, k * alz
+    # the axis over the tick: turned at the mean rate (exact rotation about the rate's direction)
+    mx, my, mz = wx + 0.5 * dt_s * alx, wy + 0.5 * dt_s * aly, wz + 0.5 * dt_s * alz
+    wx, wy, wz = wx + dt_s * alx, wy + dt_s * aly, wz + dt_s * alz
+    wm = math.sqrt(mx * mx + my * my + mz * mz)
+    if wm > 1e-12:
+        th = wm * dt_s
+        kx, ky, kz = mx / wm, my / wm, mz / wm
+        kr = kx * rx + ky * ry + kz * rz
+        kcx, kcy, kcz = ky * rz - kz * ry, kz * rx - kx * rz, kx * ry - ky * rx
+        ct, s_ = math.cos(th), math.sin(th)
+        rx, ry, rz = (
+            rx * ct + kcx * s_ + kx * kr * (1.0 - ct),
+            ry * ct + kcy * s_ + ky * kr * (1.0 - ct),
+            rz * ct + kcz * s_ + kz * kr * (1.0 - ct),
+        )
+        n = math.sqrt(rx * rx + ry * ry + rz * rz)
+        rx, ry, rz = rx / n, ry / n, rz / n
+    d = wx * rx + wy * ry + wz * rz
+    st[0], st[1], st[2] = rx, ry, rz
+    st[3], st[4], st[5] = wx - d * rx, wy - d * ry, wz - d * rz
+    rel = math.sqrt(dwx * dwx + dwy * dwy + dwz * dwz)
+    st[6] = 1.0 if (alpha_max > 0.0 and ang < 0.01 and rel < 0.05) else 0.0
+    return rx, ry, rz
 
 
 class AxisFollower:
     """The attitude loop as the plans see it: the body (thrust) axis ``r`` turns toward the commanded direction ``u``
     like a PD loop (natural frequency ``wn``, damping ``zeta``, the command's own rate fed forward) whose angular
     acceleration is bounded by the gimbal's authority, 0 before ignition (the axis then turns freely at its rate).
-    Roll about the axis does not move it and is dropped. Scalar tuples (it runs per tick inside every prediction).
+    Roll about the axis does not move it and is dropped. The step is compiled (:func:`_follower_step`): it runs per
+    tick inside every prediction.
 
     A tumbling descent lights the motor at whatever attitude the coast left: 30-50 deg and 5 rad/s in a 3 m/s wind,
     or nose down. The thrust then pushes along that axis until the loop has turned it, which a plan of directions
@@ -504,63 +581,172 @@ class AxisFollower:
         r = r / np.linalg.norm(r)
         w = np.asarray(omega_n, dtype=float)
         w = w - float(np.dot(w, r)) * r
-        self.r = (float(r[0]), float(r[1]), float(r[2]))
-        self.w = (float(w[0]), float(w[1]), float(w[2]))
+        self.state = np.array([r[0], r[1], r[2], w[0], w[1], w[2], 0.0])
         self.kp = wn_rad_s * wn_rad_s
         self.kd = 2.0 * zeta * wn_rad_s
-        self.settled = False
+
+    def __copy__(self) -> AxisFollower:
+        new = object.__new__(AxisFollower)
+        new.state, new.kp, new.kd = self.state.copy(), self.kp, self.kd
+        return new
+
+    @property
+    def r(self) -> tuple[float, float, float]:
+        return float(self.state[0]), float(self.state[1]), float(self.state[2])
+
+    @property
+    def w(self) -> tuple[float, float, float]:
+        return float(self.state[3]), float(self.state[4]), float(self.state[5])
+
+    @property
+    def settled(self) -> bool:
+        return bool(self.state[6])
 
     def step(self, u, w_u, alpha_max: float, dt_s: float):
         """Advance one tick toward the unit direction ``u`` (turning at ``w_u``); returns the axis over the tick."""
-        rx, ry, rz = self.r
-        wx, wy, wz = self.w
-        ux, uy, uz = u
-        cx, cy, cz = ry * uz - rz * uy, rz * ux - rx * uz, rx * uy - ry * ux
-        sn = math.sqrt(cx * cx + cy * cy + cz * cz)
-        c = rx * ux + ry * uy + rz * uz
-        ang = math.atan2(sn, c)
-        if sn > 1e-9:
-            ex, ey, ez = ang * cx / sn, ang * cy / sn, ang * cz / sn
-        elif c < 0.0:  # pointing opposite: turn about any axis across it
-            px, py, pz = (0.0, rz, -ry) if abs(rx) < 0.9 else (-rz, 0.0, rx)
-            pn = math.sqrt(px * px + py * py + pz * pz)
-            ex, ey, ez = math.pi * px / pn, math.pi * py / pn, math.pi * pz / pn
+        return _follower_step(
+            self.state,
+            float(u[0]),
+            float(u[1]),
+            float(u[2]),
+            float(w_u[0]),
+            float(w_u[1]),
+            float(w_u[2]),
+            self.kp,
+            self.kd,
+            float(alpha_max),
+            float(dt_s),
+        )
+
+
+# the realiser's state vector (ConingRealiser._st)
+_PHI, _TILT, _LAG, _ACTIVE, _HAS_LAST, _LAST_PHI = range(6)
+
+
+@njit(cache=True)
+def _realiser_step(st, ax, ay, az, a_max, dt_s, cx, cy, cz, rate, tight_tol, lead_s, tilt_rate):
+    """:meth:`ConingRealiser.direction` on scalars and the state ``st`` (updated in place): ``(u, u_dot_xy, tilt,
+    rho)`` flattened. Compiled: the prediction runs it ~170 times per replan."""
+    cur_tilt = math.acos(min(max(cz, -1.0), 1.0))
+    amag = math.sqrt(ax * ax + ay * ay + az * az)
+    if a_max <= 1e-9 or amag <= 1e-12:
+        st[_ACTIVE] = 0.0
+        st[_TILT] = cur_tilt
+        return 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    cos_t = min(max(az / a_max, -1.0), 1.0)
+    target_tilt = math.acos(cos_t)
+    h = math.sqrt(ax * ax + ay * ay)
+    if amag / a_max >= tight_tol or math.sin(target_tilt) < 1e-6:
+        st[_ACTIVE] = 0.0
+        st[_TILT] = cur_tilt
+        ux, uy, uz = ax / amag, ay / amag, az / amag
+        return ux, uy, uz, 0.0, 0.0, math.acos(min(max(uz, -1.0), 1.0)), 1.0
+    rho = min(1.0, h / (a_max * math.sin(target_tilt)))
+    phi0 = math.atan2(ay, ax) if h > 1e-12 else 0.0
+    if st[_ACTIVE] == 0.0:
+        # start the sweep from the current azimuth and tilt of the thrust axis (no jump)
+        st[_PHI] = math.atan2(cy, cx) if cx * cx + cy * cy > 1e-12 else phi0
+        st[_TILT] = cur_tilt
+        st[_LAG] = 0.0
+        st[_HAS_LAST] = 0.0
+        st[_ACTIVE] = 1.0
+    # the loop's azimuth lag: commanded (last tick) minus measured, low-passed over ~0.2 s
+    if st[_HAS_LAST] != 0.0 and cur_tilt > 0.05:
+        meas = math.atan2(cy, cx)
+        err = (st[_LAST_PHI] - meas + math.pi) % (2.0 * math.pi) - math.pi
+        st[_LAG] += (min(max(err, -1.0), 1.0) - st[_LAG]) * min(1.0, dt_s / 0.2)
+    # into the cone at the slew rate (a step would saturate the gimbal and overshoot); back toward upright at
+    # once: a tumbling ignition starts the burn at up to 70 deg, and every tick spent there loses vertical thrust
+    st[_TILT] = min(st[_TILT] + tilt_rate * dt_s, target_tilt)
+    s = math.sin(st[_TILT])
+    kappa = 2.0 * rho / (1.0 + rho * rho)
+    phidot = rate * (1.0 - kappa * math.cos(st[_PHI] - phi0))
+    st[_PHI] = (st[_PHI] + phidot * dt_s + math.pi) % (2.0 * math.pi) - math.pi
+    ph = st[_PHI] + phidot * lead_s + max(st[_LAG], 0.0)  # ahead by the loop's lag
+    st[_LAST_PHI] = ph
+    st[_HAS_LAST] = 1.0
+    cph, sph = math.cos(ph), math.sin(ph)
+    return s * cph, s * sph, math.cos(st[_TILT]), -s * sph * phidot, s * cph * phidot, st[_TILT], rho
+
+
+@njit(cache=True)
+def _predict_swing(
+    st,
+    rate,
+    tight_tol,
+    lead_s,
+    tilt_rate,
+    a_n,
+    a_max,
+    t,
+    kout,
+    tn0,
+    dt_s,
+    cx,
+    cy,
+    cz,
+    fol,
+    kp,
+    kd,
+    mode,
+    factor,
+    t_ig,
+    scale,
+    time_s,
+    thrust_n,
+    cum_impulse_ns,
+    ascent_impulse_ns,
+    mp,
+    gimbal_sin,
+    pivot_m,
+    constant,
+    nout,
+):
+    """The loop of :meth:`ConingRealiser.predict_swing`, compiled. ``fol`` is the follower's state (its last entry
+    < 0: none); ``mode`` 0 bounds its angular acceleration by ``constant``, 1 by ``factor`` times
+    :func:`turn_authority_at`."""
+    out = np.zeros((nout, 3))
+    following = fol[6] >= 0.0
+    have_prev = False
+    px = py = pz = 0.0
+    for i in range(len(t)):
+        ax, ay, az = a_n[i, 0], a_n[i, 1], a_n[i, 2]
+        am = a_max[i]
+        ux, uy, uz, _dx, _dy, _tl, _rho = _realiser_step(
+            st, ax, ay, az, am, dt_s, cx, cy, cz, rate, tight_tol, lead_s, tilt_rate
+        )
+        if st[_ACTIVE] != 0.0:  # the loop follows the sweep itself, not the lead it is commanded with
+            s_ = math.sin(st[_TILT])
+            rx, ry, rz = s_ * math.cos(st[_PHI]), s_ * math.sin(st[_PHI]), math.cos(st[_TILT])
         else:
-            ex = ey = ez = 0.0
-        dwx, dwy, dwz = w_u[0] - wx, w_u[1] - wy, w_u[2] - wz
-        alx = self.kp * ex + self.kd * dwx
-        aly = self.kp * ey + self.kd * dwy
-        alz = self.kp * ez + self.kd * dwz
-        # only the part across the axis turns it
-        d = alx * rx + aly * ry + alz * rz
-        alx, aly, alz = alx - d * rx, aly - d * ry, alz - d * rz
-        an = math.sqrt(alx * alx + aly * aly + alz * alz)
-        if an > alpha_max:
-            k = alpha_max / an if an > 0.0 else 0.0
-            alx, aly, alz = k * alx, k * aly, k * alz
-        # the axis over the tick: turned at the mean rate (exact rotation about the rate's direction)
-        mx, my, mz = wx + 0.5 * dt_s * alx, wy + 0.5 * dt_s * aly, wz + 0.5 * dt_s * alz
-        wx, wy, wz = wx + dt_s * alx, wy + dt_s * aly, wz + dt_s * alz
-        wm = math.sqrt(mx * mx + my * my + mz * mz)
-        if wm > 1e-12:
-            th = wm * dt_s
-            kx, ky, kz = mx / wm, my / wm, mz / wm
-            kr = kx * rx + ky * ry + kz * rz
-            kcx, kcy, kcz = ky * rz - kz * ry, kz * rx - kx * rz, kx * ry - ky * rx
-            ct, st = math.cos(th), math.sin(th)
-            rx, ry, rz = (
-                rx * ct + kcx * st + kx * kr * (1.0 - ct),
-                ry * ct + kcy * st + ky * kr * (1.0 - ct),
-                rz * ct + kcz * st + kz * kr * (1.0 - ct),
-            )
-            n = math.sqrt(rx * rx + ry * ry + rz * rz)
-            rx, ry, rz = rx / n, ry / n, rz / n
-        d = wx * rx + wy * ry + wz * rz
-        self.w = (wx - d * rx, wy - d * ry, wz - d * rz)
-        self.r = (rx, ry, rz)
-        rel = math.sqrt(dwx * dwx + dwy * dwy + dwz * dwz)
-        self.settled = alpha_max > 0.0 and ang < 0.01 and rel < 0.05
-        return rx, ry, rz
+            rx, ry, rz = ux, uy, uz
+        if following:
+            # the commanded direction's own rate (a cone turns it), fed forward as the loop does
+            if have_prev:
+                wx, wy, wz = (py * rz - pz * ry) / dt_s, (pz * rx - px * rz) / dt_s, (px * ry - py * rx) / dt_s
+            else:
+                wx = wy = wz = 0.0
+            have_prev = True
+            px, py, pz = rx, ry, rz
+            if mode == 0:
+                alpha = constant
+            else:
+                alpha = factor * turn_authority_at(
+                    t[i] - t_ig, scale, time_s, thrust_n, cum_impulse_ns, ascent_impulse_ns, mp, gimbal_sin, pivot_m
+                )
+            rx, ry, rz = _follower_step(fol, rx, ry, rz, wx, wy, wz, kp, kd, alpha, dt_s)
+            if fol[6] != 0.0:
+                following = False
+            ux, uy, uz = rx, ry, rz
+        if t[i] + 0.5 * dt_s < tn0:  # before the first node (the ignition delay): no thrust, no interval
+            cx, cy, cz = ux, uy, uz
+            continue
+        k = kout[i]
+        out[k, 0] += dt_s * (am * rx - ax)
+        out[k, 1] += dt_s * (am * ry - ay)
+        out[k, 2] += dt_s * (am * rz - az)
+        cx, cy, cz = ux, uy, uz
+    return out
 
 
 class ConingRealiser:
@@ -574,25 +760,34 @@ class ConingRealiser:
     The attitude loop follows with a lag: the commanded tilt grows toward its target at ``tilt_rate_rad_s`` at most
     (a step would saturate the gimbal and overshoot) and returns toward upright at once, and the azimuth is
     commanded ahead of the plan by the lag the loop shows (the measured azimuth of the thrust axis behind the
-    commanded one, low-passed, plus ``lead_s``).
+    commanded one, low-passed, plus ``lead_s``). The law is compiled (:func:`_realiser_step`); its state is ``_st``.
     """
 
     def __init__(
         self, cone_rate_rad_s: float, tight_tol: float = 0.995, lead_s: float = 0.0, tilt_rate_rad_s: float = 1.0
     ):
-        self.rate = cone_rate_rad_s
-        self.tight_tol = tight_tol
-        self.lead_s = lead_s
-        self.tilt_rate = tilt_rate_rad_s
-        self.phi = 0.0
-        self.tilt = 0.0
-        self.lag = 0.0
-        self.active = False
-        self._last_cmd_phi: float | None = None
+        self.rate = float(cone_rate_rad_s)
+        self.tight_tol = float(tight_tol)
+        self.lead_s = float(lead_s)
+        self.tilt_rate = float(tilt_rate_rad_s)
+        self._st = np.zeros(6)
+
+    @property
+    def active(self) -> bool:
+        """Whether the cone is being swept (a relaxed mean); off for a plain tilt."""
+        return bool(self._st[_ACTIVE])
+
+    @property
+    def phi(self) -> float:
+        return float(self._st[_PHI])
+
+    @property
+    def tilt(self) -> float:
+        return float(self._st[_TILT])
 
     def reset(self) -> None:
-        self.active = False
-        self._last_cmd_phi = None
+        self._st[_ACTIVE] = 0.0
+        self._st[_HAS_LAST] = 0.0
 
     def predict_swing(
         self,
@@ -603,111 +798,75 @@ class ConingRealiser:
         axis_n: np.ndarray,
         lead_s: float,
         follower: AxisFollower | None = None,
-        authority=None,
+        authority: TurnAuthority | None = None,
     ) -> np.ndarray:
         """The velocity (len(tn) - 1, 3) the realised thrust adds to ``plan``'s means over each interval of ``tn``:
         this law run forward from its present state, tick by tick, with the attitude loop following. A cone swings
         the horizontal velocity by up to ``2 A sin(tilt) / rate`` about the mean's, and its tilt lags the plan's
         while it slews; a plan of means is blind to both.
 
-        With a ``follower`` (the body axis and rate now) and ``authority(t)`` (its angular-acceleration bound at
-        ``t``, :meth:`GuidanceModel.turn_authority`), the thrust axis reaches the commanded direction through the
+        With a ``follower`` (the body axis and rate now) and ``authority`` (its angular-acceleration bound over
+        time, :meth:`GuidanceModel.turn_authority_law`), the thrust axis reaches the commanded direction through the
         attitude loop's slew instead of at once, until it has settled on it: a burn lit while the vehicle rocks or
-        points down first thrusts along where it points."""
-        sim = copy.copy(self)
-        sim.lag = 0.0
-        out = np.zeros((len(tn) - 1, 3))
+        points down first thrusts along where it points. Neither the realiser nor the follower is changed."""
+        nout = len(tn) - 1
         steps = max(0, math.ceil((tn[-1] - 1e-9 - t0_s) / dt_s))
         if steps == 0:
-            return out
+            return np.zeros((nout, 3))
+        st = self._st.copy()
+        st[_LAG] = 0.0
         t = t0_s + dt_s * np.arange(steps)
         ka = np.clip(np.searchsorted(plan.t_s, t + 0.5 * dt_s + lead_s, side="right") - 1, 0, len(plan.a_n) - 1)
-        kout = np.clip(np.searchsorted(tn, t + 0.5 * dt_s, side="right") - 1, 0, len(out) - 1)
-        a_n = plan.commands[ka].tolist()  # the realiser runs on the commands; the swing is about their mean
-        a_max = plan.a_max[ka].tolist()
-        cx, cy, cz = (float(c) for c in axis_n)
-        acc = out.tolist()
-        fol = copy.copy(follower) if follower is not None and authority is not None else None
-        prev = None
-        for i in range(steps):
-            ax, ay, az = a_n[i]
-            am = a_max[i]
-            ux, uy, uz, _dx, _dy, _tilt, _rho = sim._step(ax, ay, az, am, dt_s, cx, cy, cz)
-            if sim.active:  # the loop follows the sweep itself, not the lead it is commanded with
-                st = math.sin(sim.tilt)
-                rx, ry, rz = st * math.cos(sim.phi), st * math.sin(sim.phi), math.cos(sim.tilt)
-            else:
-                rx, ry, rz = ux, uy, uz
-            if fol is not None:
-                # the commanded direction's own rate (a cone turns it), fed forward as the loop does
-                wt = (0.0, 0.0, 0.0) if prev is None else _cross_div(prev, (rx, ry, rz), dt_s)
-                prev = (rx, ry, rz)
-                rx, ry, rz = fol.step((rx, ry, rz), wt, authority(t[i]), dt_s)
-                if fol.settled:
-                    fol = None
-                ux, uy, uz = rx, ry, rz
-            if t[i] + 0.5 * dt_s < tn[0]:  # before the first node (the ignition delay): no thrust, no interval
-                cx, cy, cz = ux, uy, uz
-                continue
-            row = acc[kout[i]]
-            row[0] += dt_s * (am * rx - ax)
-            row[1] += dt_s * (am * ry - ay)
-            row[2] += dt_s * (am * rz - az)
-            cx, cy, cz = ux, uy, uz
-        return np.array(acc)
+        kout = np.clip(np.searchsorted(tn, t + 0.5 * dt_s, side="right") - 1, 0, nout - 1)
+        a_n = np.ascontiguousarray(plan.commands[ka], dtype=float)  # the realiser runs on the commands
+        a_max = np.ascontiguousarray(plan.a_max[ka], dtype=float)
+        if follower is not None and authority is not None:
+            fol, kp, kd = follower.state.copy(), follower.kp, follower.kd
+            args = authority.kernel_args()
+        else:
+            fol, kp, kd = np.full(7, -1.0), 0.0, 0.0
+            args = TurnAuthority().kernel_args()
+        ax_n = np.asarray(axis_n, dtype=float)
+        return _predict_swing(
+            st,
+            self.rate,
+            self.tight_tol,
+            self.lead_s,
+            self.tilt_rate,
+            a_n,
+            a_max,
+            t,
+            kout.astype(np.int64),
+            float(tn[0]),
+            float(dt_s),
+            float(ax_n[0]),
+            float(ax_n[1]),
+            float(ax_n[2]),
+            fol,
+            float(kp),
+            float(kd),
+            *args,
+            nout,
+        )
 
     def direction(
         self, a: np.ndarray, a_max: float, dt_s: float, current_axis: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, float, float]:
         """``(u, u_dot, tilt, rho)``: the thrust direction (n) for the coming tick, its rate, tilt and ρ."""
-        ux, uy, uz, dx, dy, tilt, rho = self._step(
-            float(a[0]), float(a[1]), float(a[2]), float(a_max), dt_s, *(float(c) for c in current_axis)
+        ux, uy, uz, dx, dy, tilt, rho = _realiser_step(
+            self._st,
+            float(a[0]),
+            float(a[1]),
+            float(a[2]),
+            float(a_max),
+            float(dt_s),
+            *(float(c) for c in current_axis),
+            self.rate,
+            self.tight_tol,
+            self.lead_s,
+            self.tilt_rate,
         )
         return np.array([ux, uy, uz]), np.array([dx, dy, 0.0]), tilt, rho
-
-    def _step(self, ax, ay, az, a_max, dt_s, cx, cy, cz):
-        """:meth:`direction` on scalars (the prediction runs it ~170 times per replan): ``(u, u_dot_xy, tilt,
-        rho)`` flattened."""
-        cur_tilt = math.acos(min(max(cz, -1.0), 1.0))
-        amag = math.sqrt(ax * ax + ay * ay + az * az)
-        if a_max <= 1e-9 or amag <= 1e-12:
-            self.active = False
-            self.tilt = cur_tilt
-            return 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
-        cos_t = min(max(az / a_max, -1.0), 1.0)
-        target_tilt = math.acos(cos_t)
-        h = math.hypot(ax, ay)
-        if amag / a_max >= self.tight_tol or math.sin(target_tilt) < 1e-6:
-            self.active = False
-            self.tilt = cur_tilt
-            ux, uy, uz = ax / amag, ay / amag, az / amag
-            return ux, uy, uz, 0.0, 0.0, math.acos(min(max(uz, -1.0), 1.0)), 1.0
-        rho = min(1.0, h / (a_max * math.sin(target_tilt)))
-        phi0 = math.atan2(ay, ax) if h > 1e-12 else 0.0
-        if not self.active:
-            # start the sweep from the current azimuth and tilt of the thrust axis (no jump)
-            self.phi = math.atan2(cy, cx) if math.hypot(cx, cy) > 1e-6 else phi0
-            self.tilt = cur_tilt
-            self.lag = 0.0
-            self._last_cmd_phi = None
-            self.active = True
-        # the loop's azimuth lag: commanded (last tick) minus measured, low-passed over ~0.2 s
-        if self._last_cmd_phi is not None and cur_tilt > 0.05:
-            meas = math.atan2(cy, cx)
-            err = (self._last_cmd_phi - meas + math.pi) % (2.0 * math.pi) - math.pi
-            self.lag += (min(max(err, -1.0), 1.0) - self.lag) * min(1.0, dt_s / 0.2)
-        # into the cone at the slew rate (a step would saturate the gimbal and overshoot); back toward upright at
-        # once: a tumbling ignition starts the burn at up to 70 deg, and every tick spent there loses vertical thrust
-        step = self.tilt_rate * dt_s
-        self.tilt = min(self.tilt + step, target_tilt)
-        s = math.sin(self.tilt)
-        kappa = 2.0 * rho / (1.0 + rho * rho)
-        phidot = self.rate * (1.0 - kappa * math.cos(self.phi - phi0))
-        self.phi = (self.phi + phidot * dt_s + math.pi) % (2.0 * math.pi) - math.pi
-        ph = self.phi + phidot * self.lead_s + max(self.lag, 0.0)  # ahead by the loop's lag
-        self._last_cmd_phi = ph
-        cph, sph = math.cos(ph), math.sin(ph)
-        return s * cph, s * sph, math.cos(self.tilt), -s * sph * phidot, s * cph * phidot, self.tilt, rho
 
 
 @dataclass
