@@ -424,3 +424,26 @@ def test_a_non_finite_state_is_a_failed_solve_and_a_misshapen_parameter_is_refus
     assert good.ok and np.all(np.isfinite(good.p_n))  # the refused solve left nothing behind
     with pytest.raises(ValueError, match="x0"):
         _assign(opt.P["x0"], np.zeros(5))
+
+
+def test_the_thrust_margin_takes_the_early_burn_weaker_and_leaves_the_rest_of_the_burn_as_it_is():
+    """``margin`` lowers the thrust bound of the intervals in the first ``margin_s`` after ignition (and only
+    those before the upright end) by exactly that share; the later intervals keep the motor's own bound. A plan
+    from the same fall then sees less vertical thrust to spend, so it keeps more of it (sheds less) early on."""
+    m = _model(dry_mass_kg=0.97)
+    cfg = TrajectoryConfig(nodes=30)
+    opt = LandingOptimizer(m, cfg)
+    p0, v0 = [0.0, 0.0, 21.0], [0.0, 0.0, -13.5]
+    base = opt.solve(0.0, 0.0, p0, v0, [0.0, 0.0, 1.0])
+    eps, t_m = 0.02, 1.2
+    marg = opt.solve(0.0, 0.0, p0, v0, [0.0, 0.0, 1.0], margin=eps, margin_s=t_m)
+    assert base.ok and marg.ok
+    mid = 0.5 * (base.t_s[1:] + base.t_s[:-1])
+    early = mid < t_m
+    assert early.any() and (~early).any()
+    np.testing.assert_allclose(marg.a_max[early], (1.0 - eps) * base.a_max[early], rtol=1e-12)
+    np.testing.assert_array_equal(marg.a_max[~early], base.a_max[~early])
+    # the program itself bounds the early thrust by the lowered value (not only the reported bound): what the
+    # real, stronger motor gives there is a reserve the later plans find as height and speed in hand
+    assert np.all(np.linalg.norm(marg.a_n[early], axis=1) <= (1.0 - eps) * base.a_max[early] * (1.0 + 1e-6))
+    assert np.linalg.norm(base.a_n[early], axis=1).max() > (1.0 - eps) * base.a_max[early].max()  # it would use it

@@ -28,7 +28,7 @@ vtvl_sim:
       thrust_scale: 1.0                              # [-] [0.5, 1.5]: the thrust curve times this (motor-to-motor impulse scatter at the same burn time)
       enabled: true                                  # [-]: whether the vehicle carries a landing motor
     gimbal:
-      limit_rad: 0.13962634015954636                 # [rad] (0, 0.5]: maximum deflection of the thrust vector from the centre line (= 8 deg; the landing trade, docs/vehicle.md)
+      limit_rad: 0.20943951023931956                 # [rad] (0, 0.5]: maximum deflection of the thrust vector from the centre line (= 12 deg; the landing trade, docs/vehicle.md)
       delay_s: 0.07                                  # [s] [0, 1]: command delay of eq. 21
       sample_s: 0.02                                 # [s] [0.001, 1]: sampling grid of eq. 21 (round(t - delay, sample))
       pivot_from_tail_m: 0.045                       # [m] [-0.5, 10]: gimbal pivot = point of thrust application (COT), from the tail

@@ -135,6 +135,16 @@ class TrajectorySection:
         "the slew model's angular acceleration bound over the gimbal's alone (the tail-first fall's weathervane moment"
         " helps the gimbal right the axis; 2 matches the closed loop's righting after a rocking ignition)",
     )
+    thrust_margin: float = spec(
+        0.0,
+        "-",
+        0.0,
+        0.1,
+        "the replans take the motor this much weaker than estimated over the first thrust_margin_s of the burn: a"
+        " reserve of vertical thrust that the realisation's over-shedding there (a tumbling ignition, the attitude"
+        " loop overshooting the first cone) can spend, and that the later plans shed if it is left (0: off)",
+    )
+    thrust_margin_s: float = spec(1.5, "s", 0.0, 5.0, "how long after ignition thrust_margin applies")
     disturbance_time_s: float = spec(
         0.0, "s", 0.0, 10.0, "time constant of the measured vertical-acceleration error fed to the plans (0: off)"
     )
@@ -160,12 +170,12 @@ class TrajectorySection:
         200.0, "m^2/s^2", 0.0, 1e9, "below this nominal cost the fire decision compares expected costs over the scatter"
     )
     expected_cost_cap: float = spec(
-        15.0,
+        5.0,
         "m^2/s^2",
         0.1,
         1e9,
-        "each motor outcome's cost saturates at this in the expected cost, cap (1 - exp(-J/cap)) (15: about a 1.55"
-        " m/s touchdown with the speed-limit weight, a failed landing however hard)",
+        "each motor outcome's cost saturates at this in the expected cost, cap (1 - exp(-J/cap)) (5: about the cost"
+        " of a 1.5 m/s touchdown, the legs' limit, with the speed-limit weight: a failed landing however hard)",
     )
     motor_scatter_sigma: float = spec(
         0.02, "-", 0.0, 0.2, "std of the landing motor's impulse (for the expected cost of a fire instant)"

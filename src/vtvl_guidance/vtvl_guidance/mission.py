@@ -456,6 +456,8 @@ class Guidance:
                     disturbance_n=self.disturbance_n,
                     swing=swing,
                     lag=lag,
+                    margin=tc.thrust_margin,
+                    margin_s=tc.thrust_margin_s,
                 )
                 self.plan_log.append(
                     {

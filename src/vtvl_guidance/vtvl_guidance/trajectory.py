@@ -368,6 +368,8 @@ class LandingOptimizer:
         disturbance_n=(0.0, 0.0, 0.0),
         swing=None,
         lag: bool = False,
+        margin: float = 0.0,
+        margin_s: float = math.inf,
     ) -> BurnPlan:
         """Plan the rest of the burn from the state ``(p0, v0)`` at ``t_now_s`` (``t_now_s >= t_ignition_s``; for a
         start before ignition, coast to it first with :func:`coast`).
@@ -376,7 +378,10 @@ class LandingOptimizer:
         give the aerodynamic force of this pass); ``disturbance_n`` an acceleration (m/s², n) the model misses, as
         the guidance measures it, added over the whole horizon. ``lag``: the thrust's tilt follows the commanded one
         with the loop's lag ``lag_s`` from where ``axis_n`` points now (off while a ``swing`` from the slew model
-        already carries the axis); the plan's ``c_n`` are then the commands, its ``a_n`` what they realise."""
+        already carries the axis); the plan's ``c_n`` are then the commands, its ``a_n`` what they realise.
+        ``margin``: the intervals of the first ``margin_s`` after ignition (and before the upright end) take the
+        motor this much weaker: a reserve of vertical thrust that the realisation's over-shedding there (a tumbling
+        ignition, the first cone overshooting its command) can spend, and the later plans shed if it is not spent."""
         import cvxpy as cp
 
         m_ = self.model
@@ -398,6 +403,9 @@ class LandingOptimizer:
         # its mean, moves the position. hold_k = ∫ (t_k+1 - s) T(s) ds / (T_mean,k dt²/2), 1 for a flat curve
         hold = self._position_hold(tau, dt)
         upright = tn[1:] > t_bo - c.upright_s - 1e-9
+        if margin > 0.0:  # the first margin_s of the burn (``margin``: the motor's share taken away there)
+            early = 0.5 * (tau[1:] + tau[:-1]) < margin_s
+            A = np.where(early & ~upright, A * (1.0 - margin), A)
         # upright: within a small cone about the vertical (the legs take a few degrees at contact), which leaves the
         # last part of the burn the authority to null the horizontal velocity the return to upright leaves behind
         zmin = np.where(upright, A * math.cos(c.upright_tilt_rad), A * math.cos(c.max_tilt_rad))

@@ -96,7 +96,7 @@ class GimbalConfig:
     """Thrust-vector gimbal, eqs. 21-24."""
 
     limit_rad: float = spec(
-        8.0 * DEG, "rad", 0.0, 0.5, "maximum deflection of the thrust vector from the centre line", lo_open=True
+        12.0 * DEG, "rad", 0.0, 0.5, "maximum deflection of the thrust vector from the centre line", lo_open=True
     )
     delay_s: float = spec(0.07, "s", 0.0, 1.0, "command delay of eq. 21")
     sample_s: float = spec(0.02, "s", 0.001, 1.0, "sampling grid of eq. 21 (round(t - delay, sample))")
