@@ -86,10 +86,39 @@ def test_thrust_estimator_recovers_the_motor_scale_and_the_ignition(scale):
             tau = t - t_ig
             f = scale * float(m.landing_thrust(tau)) / float(m.landing_mass(max(tau, 0.0)))
             samples.append((t, np.array([0.0, 0.0, f + rng.normal(0, 0.05)])))
-        est.update(samples, np.zeros(3), np.array([0.0, 0.0, 1.0]), 20.0)
+        est.update(samples, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), 20.0)
     assert est.detected
     assert est.t_ignition == pytest.approx(t_ig, abs=2e-3)
     assert est.scale == pytest.approx(scale, abs=0.003)
+
+
+def test_thrust_estimator_reads_the_thrust_turned_off_the_axis_by_the_gimbal():
+    """A landing cone works the gimbal between its limits: the thrust leaves the body axis by ±12° from one half
+    tick to the next, so its axial part is T cos 12° (2.2 % short). The estimator must read the whole thrust (the
+    accelerometer at the CG sees the deflected part across the axis too), on a tilted body, to 0.3 %; the axial
+    part alone would read 0.978."""
+    v = replace(_vehicle(), aero_enabled=False)
+    m = GuidanceModel.from_config(v, CONFIG_DIR)
+    est = ThrustEstimator(m)
+    t_fire = 10.0
+    t_ig = t_fire + m.ignition_delay_s
+    est.fired(t_fire)
+    d = math.radians(12.0)
+    tilt = math.radians(20.0)
+    q = np.array([math.cos(0.5 * tilt), math.sin(0.5 * tilt), 0.0, 0.0])  # the body tilted 20° about n x
+    t, k = t_fire, 0
+    while t < t_ig + 2.0:
+        samples = []
+        for _ in range(4):
+            t += 0.005
+            k += 1
+            tau = t - t_ig
+            a = float(m.landing_thrust(tau)) / float(m.landing_mass(max(tau, 0.0)))
+            sd = d if (k // 2) % 2 == 0 else -d  # the deflection flips every 10 ms
+            samples.append((t, np.array([a * math.sin(sd), 0.0, a * math.cos(d)])))
+        est.update(samples, np.zeros(3), q, 20.0)
+    assert est.detected
+    assert est.scale == pytest.approx(1.0, abs=0.003)
 
 
 @pytest.mark.slow
@@ -167,7 +196,7 @@ def test_each_motor_outcome_of_the_fire_decision_saturates_at_a_failed_landing()
     c = GuidanceConfig().trajectory
     cap = c.expected_cost_cap
     assert _saturated(0.0, c) == 0.0
-    assert _saturated(0.5, c) == pytest.approx(0.5, rel=0.03)
+    assert _saturated(0.05 * cap, c) == pytest.approx(0.05 * cap, rel=0.03)  # small against the cap: the cost
     js = [0.0, 1.0, 5.0, 15.0, 60.0, 889.0, 5000.0, 1e6]
     phi = [_saturated(j, c) for j in js]
     assert np.all(np.diff(phi) > 0.0)
