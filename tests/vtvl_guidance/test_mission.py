@@ -86,17 +86,18 @@ def test_thrust_estimator_recovers_the_motor_scale_and_the_ignition(scale):
             tau = t - t_ig
             f = scale * float(m.landing_thrust(tau)) / float(m.landing_mass(max(tau, 0.0)))
             samples.append((t, np.array([0.0, 0.0, f + rng.normal(0, 0.05)])))
-        est.update(samples, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), 20.0)
+        est.update(samples, np.zeros(3), np.array([0.0, 0.0, 1.0]), 20.0)
     assert est.detected
     assert est.t_ignition == pytest.approx(t_ig, abs=2e-3)
     assert est.scale == pytest.approx(scale, abs=0.003)
 
 
-def test_thrust_estimator_reads_the_thrust_turned_off_the_axis_by_the_gimbal():
+def test_thrust_estimator_reads_the_thrust_along_the_axis_with_the_gimbal_working():
     """A landing cone works the gimbal between its limits: the thrust leaves the body axis by ±12° from one half
-    tick to the next, so its axial part is T cos 12° (2.2 % short). The estimator must read the whole thrust (the
-    accelerometer at the CG sees the deflected part across the axis too), on a tilted body, to 0.3 %; the axial
-    part alone would read 0.978."""
+    tick to the next. The estimator reads the thrust's part along the body axis, T cos δ, which is what the plans
+    fly (their thrust is along the axis; the deflected part across it averages out): on a tilted body it must read
+    cos 12° = 0.978 of the nominal motor, to 0.3 %. (Read as the whole magnitude instead, the plans took the motor
+    as stronger than it acts and 30 of 100 campaign runs landed against 61: docs/guidance.md.)"""
     v = replace(_vehicle(), aero_enabled=False)
     m = GuidanceModel.from_config(v, CONFIG_DIR)
     est = ThrustEstimator(m)
@@ -105,7 +106,7 @@ def test_thrust_estimator_reads_the_thrust_turned_off_the_axis_by_the_gimbal():
     est.fired(t_fire)
     d = math.radians(12.0)
     tilt = math.radians(20.0)
-    q = np.array([math.cos(0.5 * tilt), math.sin(0.5 * tilt), 0.0, 0.0])  # the body tilted 20° about n x
+    axis = np.array([0.0, -math.sin(tilt), math.cos(tilt)])  # the body tilted 20° about n x
     t, k = t_fire, 0
     while t < t_ig + 2.0:
         samples = []
@@ -115,10 +116,10 @@ def test_thrust_estimator_reads_the_thrust_turned_off_the_axis_by_the_gimbal():
             tau = t - t_ig
             a = float(m.landing_thrust(tau)) / float(m.landing_mass(max(tau, 0.0)))
             sd = d if (k // 2) % 2 == 0 else -d  # the deflection flips every 10 ms
-            samples.append((t, np.array([a * math.sin(sd), 0.0, a * math.cos(d)])))
-        est.update(samples, np.zeros(3), q, 20.0)
+            samples.append((t, np.array([a * math.sin(sd), 0.0, a * math.cos(sd)])))
+        est.update(samples, np.zeros(3), axis, 20.0)
     assert est.detected
-    assert est.scale == pytest.approx(1.0, abs=0.003)
+    assert est.scale == pytest.approx(math.cos(d), abs=0.003)
 
 
 @pytest.mark.slow
@@ -130,7 +131,7 @@ def test_a_guided_flight_in_process_fires_once_and_follows_the_phases():
 
     v = _vehicle(dry_mass_kg=0.85)
     cl = ClosedLoop(v, "truth", "lqr_d_td", config_dir=CONFIG_DIR, guidance="trajectory")
-    res = run_in_process(v, 0, cl, config_dir=CONFIG_DIR)
+    res = run_in_process(v, 0, cl, config_dir=CONFIG_DIR, keep_outputs=True)
     s = res.summary
     names = [e["name"] for e in s["events"]]
     assert names.count("landing_fire_command") == 1
@@ -145,8 +146,20 @@ def test_a_guided_flight_in_process_fires_once_and_follows_the_phases():
     burn = [p for p in g.plan_log if p["ok"]]
     assert len(burn) >= 0.9 * (3.4 / 0.02)
     assert max(p["solve_s"] for p in g.plan_log) < 0.2
-    # the landing motor's real impulse is the nominal one here: the estimate says so before contact
-    assert g.thrust.scale == pytest.approx(1.0, abs=0.01)
+    # the landing motor's real impulse is the nominal one here; the estimate reads what it delivers along the body
+    # axis while the gimbal works (T cos δ, the truth's actuators), to 1 % before contact
+    t_ig = g.thrust.t_ignition
+    t_bo = t_ig + g.model.landing_burn_s
+    ax, nom = 0.0, 0.0
+    for o in res.outputs:
+        tau = o.t_s - t_ig
+        if 0.3 < tau < g.model.landing_burn_s - 0.15:
+            a = o.actuators
+            ax += a.thrust_landing_n * math.cos(a.gimbal_x_rad) * math.cos(a.gimbal_y_rad)
+            nom += float(g.model.landing_thrust(tau))
+    assert nom > 0.0 and t_bo > t_ig
+    assert g.thrust.scale == pytest.approx(ax / nom, abs=0.01)
+    assert ax / nom < 1.0  # the gimbal did work: the axial share is below the motor's
     # a no-wind flight on the true state stays over the pad to within the legs' span
     apo_i = int(np.argmax(res.p_n[:, 2]))
     assert np.linalg.norm(res.p_n[apo_i, :2]) < 0.5

@@ -91,13 +91,9 @@ class GuidanceOutput:
 class ThrustEstimator:
     """The landing motor's delivered thrust from the accelerometer (module docstring).
 
-    ``T_meas = |m R f - F_aero|``: the magnitude of the specific force ``f`` (rotated to n by the estimate's
-    attitude ``R``) times the mass, less the model's aero force. The magnitude, not the part along the body axis:
-    the gimbal turns the thrust off the axis, and on a landing cone the attitude loop works it between its limits,
-    so the axial part reads ``T cos δ``, 1.7 % low on the 12° gimbal (the accelerometer is at the CG, as the plant
-    models it; one off the CG would also read the rotation the gimbal's moment drives). The ignition instant is the
-    first sample above ``onset_n`` minus the time the nominal curve takes to reach it, and the scale is the ratio of
-    the measured to the nominal impulse since then (once 2 N s have accrued).
+    ``T_meas = m f_z - F_aero,z`` along the body axis (``f`` the specific force, the model's aero force removed);
+    the ignition instant is the first sample above ``onset_n`` minus the time the nominal curve takes to reach it,
+    and the scale is the ratio of the measured to the nominal impulse since then (once 2 N s have accrued).
     """
 
     def __init__(self, model: GuidanceModel, onset_n: float = 3.0):
@@ -137,24 +133,22 @@ class ThrustEstimator:
         self,
         samples: list[tuple[float, np.ndarray]],
         v_n: np.ndarray,
-        q_nb: np.ndarray,
+        axis_n: np.ndarray,
         z_m: float,
         feet_height_m: float = math.inf,
     ) -> None:
-        """Feed the tick's accelerometer samples ``(t_s, f_b)`` with the estimate's velocity and attitude. Within
-        0.1 m of the ground the estimate is frozen (the legs' reaction would read as thrust)."""
+        """Feed the tick's accelerometer samples ``(t_s, f_b)``. Within 0.1 m of the ground the estimate is frozen
+        (the legs' reaction would read as thrust)."""
         if self.t_fire is None or feet_height_m < 0.1:
             return
         m_ = self.model
-        q = np.asarray(q_nb, dtype=float)
-        axis_n = rotate(q, _UP)
         for t, f in samples:
             if t < self.t_fire:
                 continue
             tau = t - (self.t_ignition or t)
             m, cg = m_.mass_cg(float(m_.landing_impulse(max(tau, 0.0))))
             fa = m_.aero_force_n(v_n, axis_n, z_m, cg)
-            t_meas = float(np.linalg.norm(m * rotate(q, np.asarray(f, dtype=float)) - fa))
+            t_meas = m * float(f[2]) - float(np.dot(fa, axis_n))
             if not self.detected:
                 if t_meas > self.onset_n:
                     self.detected = True
@@ -225,7 +219,7 @@ class Guidance:
                 plan, t_ig, self.tick_s, plan.t_s, _UP, 0.0, fol, self.model.turn_authority_law(t_ig)
             )
         realiser.direction(np.array([1.0, 0.0, 10.0]), 12.0, self.tick_s, _UP)
-        self.thrust.update([], np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), 0.0)
+        self.thrust.update([], np.zeros(3), _UP, 0.0)
 
     # -- helpers -----------------------------------------------------------------------------------------
     @staticmethod
@@ -393,7 +387,7 @@ class Guidance:
         tilt = math.acos(float(np.clip(axis[2], -1.0, 1.0)))
         feet = self.model.feet_height(float(nav.p_n[2]), tilt, cg) if valid else math.inf
         if self.fired:
-            self.thrust.update(imu, nav.v_n, q, float(nav.p_n[2]), feet)
+            self.thrust.update(imu, nav.v_n, axis, float(nav.p_n[2]), feet)
             t_ig = self.thrust.t_ignition
             self.phases.t_burnout_s = (t_ig if t_ig is not None else math.inf) + self.model.landing_burn_s
         phase = self.phases.step(t, [f for _t, f in imu], np.asarray(nav.v_n, float), valid, feet)
