@@ -187,10 +187,10 @@ def test_the_fire_gate_waits_out_a_nose_down_fall_until_waiting_no_longer_helps(
         nav = NavEstimate(7.5, np.array([0.0, 0.0, z]), np.array([0.0, 0.0, vz]), q, np.zeros(3))
         return g._decide_fire(nav, rotate(q, np.array([0.0, 0.0, 1.0])))
 
-    # the nominal flight's fire state: upright it fires here; nose down it waits (an upright burn would still gain
-    # by waiting a tick, and the burn would light 147° off upright)
-    fire_up, _off, info_up = decide(21.7, -11.0, up)
-    assert fire_up and info_up["tilt_at_ignition_rad"] < math.radians(5.0)
+    # near the nominal flight's fire state: upright it goes on to the expected costs; nose down it waits (an upright
+    # burn would still gain by waiting a tick, and the burn would light 147° off upright)
+    _fire_up, _off, info_up = decide(21.7, -11.0, up)
+    assert "expected_now" in info_up and info_up["tilt_at_ignition_rad"] < math.radians(5.0)
     fire, _off, info = decide(21.7, -11.0, down)
     assert info["cost_next"] < info["cost_now"]
     assert not fire and "expected_now" not in info
@@ -198,6 +198,42 @@ def test_the_fire_gate_waits_out_a_nose_down_fall_until_waiting_no_longer_helps(
     # past the optimum: waiting makes even an upright burn worse, so the gate does not hold the decision back
     _fire, _off, late = decide(18.0, -12.5, down)
     assert late["cost_next"] >= late["cost_now"] and "expected_now" in late
+
+
+def test_a_tie_on_the_expected_cost_is_decided_by_the_nominal_motor():
+    """Near its minimum the saturated expected cost is flat to a few hundredths over several ticks. Along the nominal
+    flight's fall (upright, every 5 ms), a tie (firing now within ``expected_cost_tie`` of the best later tick, the
+    nominal motor's cost still falling) waits, and the decision fires only once waiting is worse by more than the
+    tie or the nominal cost stops falling; with the tie off, the same fall fires at the first instant the tie held."""
+    from vtvl_guidance.config import GuidanceConfig
+    from vtvl_guidance.mission import Guidance, NavEstimate
+
+    m = GuidanceModel.from_config(_vehicle(), CONFIG_DIR)
+    up = np.array([1.0, 0.0, 0.0, 0.0])
+
+    def fall(g):
+        t, z, vz, out = 7.60, 21.94, -10.82, []
+        while t < 7.72:
+            nav = NavEstimate(t, np.array([0.0, 0.0, z]), np.array([0.0, 0.0, vz]), up, np.zeros(3))
+            fire, _off, info = g._decide_fire(nav, np.array([0.0, 0.0, 1.0]))
+            out.append((t, fire, info))
+            if fire:
+                return out
+            t, z, vz = t + 0.005, z + 0.005 * vz, vz - 9.5 * 0.005
+        return out
+
+    c = GuidanceConfig()
+    seq = fall(Guidance(m, c))
+    ties = [(t, i) for t, f, i in seq if i.get("tie")]
+    assert ties, "no tie along the fall"
+    tie = c.trajectory.expected_cost_tie
+    for _t, i in ties:
+        assert i["expected_later"] <= i["expected_now"] + tie and i["cost_next"] < i["cost_now"]
+    t_fire, fired, last = seq[-1]
+    assert fired and t_fire > ties[0][0]
+    assert last["expected_later"] > last["expected_now"] + tie or last["cost_next"] >= last["cost_now"]
+    seq0 = fall(Guidance(m, replace(c, trajectory=replace(c.trajectory, expected_cost_tie=0.0))))
+    assert seq0[-1][1] and seq0[-1][0] <= ties[0][0] + 1e-9
 
 
 def test_each_motor_outcome_of_the_fire_decision_saturates_at_a_failed_landing():

@@ -23,6 +23,23 @@ class AscentConfig:
     max_tilt_rad: float = spec(
         4.0 * DEG, "rad", 0.0, 0.5, "largest commanded tilt (an angle of attack the gimbal holds with margin)"
     )
+    energy_management: bool = spec(
+        True, "-", doc="cap the apogee against a hot ascent motor by coning in the boost (vtvl_guidance.energy)"
+    )
+    apogee_cap_scale: float = spec(
+        0.99,
+        "-",
+        0.5,
+        1.5,
+        "the apogee cap: what an ascent motor of this impulse (times nominal) reaches flown upright (0.99: a nominal"
+        " motor cones a little too, and the fall meets the landing motor nearer the middle of its window)",
+    )
+    max_cone_tilt_rad: float = spec(
+        20.0 * DEG, "rad", 0.0, 0.8, "largest cone tilt the energy management flies in the boost"
+    )
+    upright_before_burnout_s: float = spec(
+        0.5, "s", 0.0, 5.0, "the energy management's cone ends this long before the ascent motor's burnout"
+    )
     target_x_m: float = spec(0.0, "m", -1000.0, 1000.0, "horizontal position to climb over (east)")
     target_y_m: float = spec(0.0, "m", -1000.0, 1000.0, "horizontal position to climb over (north)")
 
@@ -176,6 +193,14 @@ class TrajectorySection:
         1e9,
         "each motor outcome's cost saturates at this in the expected cost, cap (1 - exp(-J/cap)) (5: about the cost"
         " of a 1.5 m/s touchdown, the legs' limit, with the speed-limit weight: a failed landing however hard)",
+    )
+    expected_cost_tie: float = spec(
+        0.05,
+        "m^2/s^2",
+        0.0,
+        1e9,
+        "expected costs this close are a tie, decided by the nominal motor's cost: near its minimum the saturated"
+        " expected cost is flat to a few hundredths over several ticks, and the first of them is not the best of them",
     )
     motor_scatter_sigma: float = spec(
         0.02, "-", 0.0, 0.2, "std of the landing motor's impulse (for the expected cost of a fire instant)"

@@ -89,16 +89,23 @@ class GuidanceOutput:
 
 
 class ThrustEstimator:
-    """The landing motor's delivered thrust from the accelerometer (module docstring).
+    """A motor's delivered thrust from the accelerometer (module docstring): the landing motor's, or with
+    ``motor="ascent"`` the ascent motor's (the landing motor full; the onset then has to exceed the vehicle's weight,
+    which the pad's reaction reads as until liftoff).
 
     ``T_meas = m f_z - F_aero,z`` along the body axis (``f`` the specific force, the model's aero force removed);
     the ignition instant is the first sample above ``onset_n`` minus the time the nominal curve takes to reach it,
     and the scale is the ratio of the measured to the nominal impulse since then (once 2 N s have accrued).
     """
 
-    def __init__(self, model: GuidanceModel, onset_n: float = 3.0):
+    def __init__(self, model: GuidanceModel, onset_n: float = 3.0, motor: str = "landing"):
+        if motor not in ("landing", "ascent"):
+            raise ValueError(f"ThrustEstimator: motor must be 'landing' or 'ascent', not {motor!r}")
         self.model = model
         self.onset_n = onset_n
+        self._ascent = motor == "ascent"
+        self.motor = model.ascent if self._ascent else model.landing
+        self.burn_s = float(self.motor.burn_time_s) if self.motor is not None else 0.0
         self.t_onset_nominal = self._onset_time(1.0)
         self.t_fire: float | None = None
         self.t_ignition: float | None = None
@@ -112,7 +119,7 @@ class ThrustEstimator:
 
     def _onset_time(self, scale: float) -> float:
         """Time after ignition at which a motor of impulse ``scale`` first reaches ``onset_n``."""
-        m = self.model.landing
+        m = self.motor
         if m is None:
             return 0.0
         tn, fn = np.asarray(m.time_s, float), scale * np.asarray(m.thrust_n, float)
@@ -125,9 +132,25 @@ class ThrustEstimator:
         t0, t1, f0, f1 = tn[i - 1], tn[i], fn[i - 1], fn[i]
         return float(t0 + (self.onset_n - f0) * (t1 - t0) / (f1 - f0))
 
+    @property
+    def ready(self) -> bool:
+        """Whether the scale has been estimated (the onset seen and 2 N s of nominal impulse since)."""
+        return self.detected and self._i_nom > 2.0
+
     def fired(self, t_fire_s: float) -> None:
         self.t_fire = t_fire_s
-        self.t_ignition = t_fire_s + self.model.ignition_delay_s
+        self.t_ignition = t_fire_s + (0.0 if self._ascent else self.model.ignition_delay_s)
+
+    def _mass_cg(self, tau_s: float) -> tuple[float, float]:
+        m_ = self.model
+        if self._ascent:
+            return m_.ascent_mass_cg(tau_s)
+        return m_.mass_cg(float(m_.landing_impulse(max(tau_s, 0.0))))
+
+    def _nominal_thrust(self, tau_s: float) -> float:
+        if self._ascent:
+            return float(self.motor.thrust(tau_s))
+        return float(self.model.landing_thrust(tau_s))
 
     def update(
         self,
@@ -146,7 +169,7 @@ class ThrustEstimator:
             if t < self.t_fire:
                 continue
             tau = t - (self.t_ignition or t)
-            m, cg = m_.mass_cg(float(m_.landing_impulse(max(tau, 0.0))))
+            m, cg = self._mass_cg(tau)
             fa = m_.aero_force_n(v_n, axis_n, z_m, cg)
             t_meas = m * float(f[2]) - float(np.dot(fa, axis_n))
             if not self.detected:
@@ -165,10 +188,10 @@ class ThrustEstimator:
             dt = t - self._t_last if self._t_last is not None else 0.0
             self._t_last = t
             tau = t - self.t_ignition
-            if tau > m_.landing_burn_s - 0.15:  # the tail-off: thrust small, the aero dominates the error
+            if tau > self.burn_s - 0.15:  # the tail-off: thrust small, the aero dominates the error
                 continue
             self._i_meas += t_meas * dt
-            self._i_nom += float(m_.landing_thrust(tau)) * dt
+            self._i_nom += self._nominal_thrust(tau) * dt
             if self._i_nom > 2.0:
                 self.scale = float(np.clip(self._i_meas / self._i_nom, 0.7, 1.3))
                 # a weaker motor reaches the onset threshold later after its ignition
@@ -186,6 +209,14 @@ class Guidance:
         self.opt = LandingOptimizer(model, self.cfg.trajectory.to_trajectory_config())
         self.realiser = ConingRealiser(self.cfg.trajectory.cone_rate_rad_s, lead_s=self.cfg.trajectory.lead_s)
         self.thrust = ThrustEstimator(model)
+        self.energy = None
+        if self.cfg.ascent.energy_management and model.ascent is not None:
+            from .energy import AscentEnergy
+
+            self.energy = AscentEnergy(model, self.cfg.ascent)
+            self._ascent_realiser = ConingRealiser(
+                self.cfg.trajectory.cone_rate_rad_s, lead_s=self.cfg.trajectory.lead_s
+            )
         self.fired = False
         self.t_fire: float | None = None
         self.plan: BurnPlan | None = None
@@ -371,9 +402,13 @@ class Guidance:
         later = [self._expected_cost(t, t + k * tick, nav, axis) for k in range(1, c.lookahead_ticks + 1)]
         j_best = int(np.argmin(now))
         info.update({"expected_now": now[j_best], "expected_later": min(later)})
-        if now[j_best] <= min(later):
-            return True, offsets[j_best], info
-        return False, 0.0, info
+        if now[j_best] > min(later):
+            return False, 0.0, info
+        if min(later) <= now[j_best] + c.expected_cost_tie and j_next < j_now:
+            # a tie on the expected cost (it is flat near its minimum, saturated): the nominal motor decides
+            info["tie"] = 1.0
+            return False, 0.0, info
+        return True, offsets[j_best], info
 
     # -- one tick ----------------------------------------------------------------------------------------
     def step(self, nav: NavEstimate, imu: list[tuple[float, np.ndarray]]) -> GuidanceOutput:
@@ -394,8 +429,20 @@ class Guidance:
         info: dict[str, float | str] = {"feet_height_m": feet}
         fire, offset = False, 0.0
         u, u_dot = _UP.copy(), None
+        k = 1.0
+        if self.energy is not None and phase in ("PAD", "ASCENT") and valid:
+            # the estimator sees the ascent motor from its onset, which the liftoff detection may follow
+            k, einfo = self.energy.step(t, float(nav.p_n[2]), float(nav.v_n[2]), imu, nav.v_n, axis)
+            info.update(einfo)
         if phase == "ASCENT" and valid:
             u = self._ascent_direction(nav)
+            if self.energy is not None:
+                tau = t - (self.energy.estimator.t_ignition or t)
+                m_a, _cg = self.model.ascent_mass_cg(tau)
+                a_max = self.energy.estimator.scale * float(self.model.ascent.thrust(tau)) / m_a
+                if a_max > 0.0 and (k < 1.0 or self._ascent_realiser.active):
+                    # the mean thrust k A u, flown by coning: 1 - k of the vertical thrust given up, no side force
+                    u, u_dot, _tl, _rho = self._ascent_realiser.direction(k * a_max * u, a_max, self.tick_s, axis)
         elif phase == "DESCENT" and valid and not self.fired:
             fire, offset, finfo = self._decide_fire(nav, axis)
             info.update(finfo)

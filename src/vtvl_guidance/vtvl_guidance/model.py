@@ -169,6 +169,23 @@ class GuidanceModel:
         m, cg, _it, _ia = mass_properties(imp_a, float(landing_impulse_ns), self._mp)
         return float(m), float(cg)
 
+    def ascent_mass_cg(self, tau_s: float) -> tuple[float, float]:
+        """``(mass kg, CG m from the tail)`` ``tau_s`` after the ascent ignition, the landing motor full: the
+        propellant burns in proportion to the nominal curve's impulse (as :meth:`landing_mass`)."""
+        imp = float(self.ascent.impulse(max(float(tau_s), 0.0)))
+        m, cg, _it, _ia = mass_properties(imp, 0.0, self._mp)
+        return float(m), float(cg)
+
+    @property
+    def ascent_drag_coefficient(self) -> float:
+        """``c`` of the nose-first ascent's drag ``c v²`` (N s²/m²): the plant's aerodynamics at 15 m/s straight up,
+        10 m above the pad, the motors full (0 with the aerodynamics off)."""
+        if not hasattr(self, "_c_drag_ascent"):
+            cg = self.ascent_mass_cg(0.0)[1]
+            fz = float(self.aero_force_n(np.array([0.0, 0.0, 15.0]), _UP, 10.0, cg)[2])
+            self._c_drag_ascent = max(-fz / 15.0**2, 0.0)
+        return self._c_drag_ascent
+
     def transverse_inertia(self, landing_impulse_ns: float = 0.0) -> float:
         """``I_t`` about the CG (kg m²), the ascent motor spent and ``landing_impulse_ns`` delivered."""
         return float(mass_properties(self.ascent_impulse_ns, float(landing_impulse_ns), self._mp)[2])

@@ -388,7 +388,7 @@ def _plots(result: dict[str, Any], summ: dict[str, Any], out: Path) -> dict[str,
 
     runs = result["runs"]
     files: dict[str, Path] = {}
-    fig, axs2 = plt.subplots(2, 2, figsize=(12, 8))
+    fig, axs2 = plt.subplots(2, 3, figsize=(16, 8))
     axs = axs2.ravel()
     sp = [r["contact_speed_m_s"] for r in runs if r["contact_speed_m_s"] is not None]
     axs[0].hist(sp, bins=30, color="tab:blue")
@@ -407,6 +407,10 @@ def _plots(result: dict[str, Any], summ: dict[str, Any], out: Path) -> dict[str,
             continue
         axs[2].scatter(x, r["contact_after_burnout_s"] or 0.0, c=c, s=14)
         axs[3].scatter(x, d["wind.speed_m_s"], c=c, s=14)
+        asc = 100.0 * (d.get("ascent_motor.thrust_scale", 1.0) - 1.0)
+        if r.get("apogee_m") is not None:
+            axs[4].scatter(asc, r["apogee_m"], c=c, s=14)
+        axs[5].scatter(asc, 100.0 * (d.get("landing_motor.thrust_scale", 1.0) - 1.0), c=c, s=14)
     for v, c in colors.items():
         axs[2].scatter([], [], c=c, label=v)
     axs[2].axhline(0.0, color="k", lw=0.5)
@@ -417,6 +421,16 @@ def _plots(result: dict[str, Any], summ: dict[str, Any], out: Path) -> dict[str,
     )
     axs[2].legend(fontsize=7)
     axs[3].set(xlabel="1-D Δv surplus, m/s", ylabel="steady wind, m/s", title="verdict by surplus and wind")
+    axs[4].set(
+        xlabel="ascent motor's impulse off nominal, %",
+        ylabel="apogee, m",
+        title="apogee by ascent motor (energy management caps it)",
+    )
+    axs[5].set(
+        xlabel="ascent motor's impulse off nominal, %",
+        ylabel="landing motor's impulse off nominal, %",
+        title="verdict by the two motors",
+    )
     for ax in axs[2:]:
         ax.axvline(0.0, color="k", lw=0.5)
     fig.tight_layout()
