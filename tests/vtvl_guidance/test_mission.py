@@ -130,7 +130,16 @@ def test_a_guided_flight_in_process_fires_once_and_follows_the_phases():
     from vtvl_bringup.campaign.runner import ClosedLoop, run_in_process
 
     v = _vehicle(dry_mass_kg=0.85)
-    cl = ClosedLoop(v, "truth", "lqr_d_td", config_dir=CONFIG_DIR, guidance="trajectory")
+    # the ascent's position loop alone: the energy management's boost cone (tests/vtvl_guidance/test_energy.py)
+    # swings the vehicle about a metre off the pad by design, which the pad-hold assertion below is not about
+    cl = ClosedLoop(
+        v,
+        "truth",
+        "lqr_d_td",
+        config_dir=CONFIG_DIR,
+        guidance="trajectory",
+        guidance_overrides={"ascent.energy_management": False},
+    )
     res = run_in_process(v, 0, cl, config_dir=CONFIG_DIR, keep_outputs=True)
     s = res.summary
     names = [e["name"] for e in s["events"]]
