@@ -6,6 +6,7 @@ loop, in process (vtvl_bringup.campaign.mission, docs/guidance.md).
     scripts/mission_campaign.py --guidance ignition --runs 100 --out results/mission_ignition
     scripts/mission_campaign.py --runs 20 --sweep-runs 20 --out results/sweep     # + success against motor scatter
     scripts/mission_campaign.py --set airframe.dry_mass_kg=0.9 --runs 50          # a vehicle trade point
+    scripts/mission_campaign.py --control-set lqr.gimbal_scale=0.5 --runs 50      # a control law's settings
 
 Writes summary.json (runs, landed, success_rate, contact speed p50/p95, contact tilt p95, miss p50/p95,
 touchdown_before_burnout, verdict counts, guidance solve times, and the sweep), runs.json, failures.md (each
@@ -37,6 +38,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--guidance", choices=("trajectory", "ignition"), default="trajectory")
     ap.add_argument("--set", type=key_value, action="append", default=[], metavar="KEY=VALUE", help="nominal vehicle")
     ap.add_argument("--guidance-set", type=key_value, action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument(
+        "--control-set", type=key_value, action="append", default=[], metavar="KEY=VALUE", help="control law settings"
+    )
     ap.add_argument("--impulse-sigma", type=float, default=0.02, help="motor impulse scatter σ (default 0.02)")
     ap.add_argument("--wind-max", type=float, default=3.0, help="largest steady wind, m/s (default 3)")
     ap.add_argument(
@@ -58,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
             dispersions=disp,
             vehicle_overrides=dict(a.set),
             guidance_overrides=dict(a.guidance_set),
+            control_overrides=dict(a.control_set),
             sweep=mission.SCATTER_SWEEP if a.sweep_runs > 0 else (),
             sweep_runs=a.sweep_runs,
             workers=a.workers,

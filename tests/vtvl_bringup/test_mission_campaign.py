@@ -39,12 +39,15 @@ def test_dispersions_are_the_runs_own_and_within_their_bounds():
 
 
 def test_repro_command_gives_the_plant_its_dispersions_and_keeps_the_nominal_gnc():
-    spec = M.MissionSpec(3, vehicle_overrides={"airframe.dry_mass_kg": 0.92})
+    spec = M.MissionSpec(
+        3, vehicle_overrides={"airframe.dry_mass_kg": 0.92}, control_overrides={"lqr.gimbal_scale": 0.5}
+    )
     disp = M.dispersed_overrides(spec, M._nominal(spec))
     cmd = shlex.split(M.repro_command(spec, disp))
     assert cmd[0] == "./scripts/run_sil.py"
     plant = dict(cmd[i + 1].split("=", 1) for i, c in enumerate(cmd) if c == "--plant-set")
     nominal = dict(cmd[i + 1].split("=", 1) for i, c in enumerate(cmd) if c == "--set")
+    control = dict(cmd[i + 1].split("=", 1) for i, c in enumerate(cmd) if c == "--control-set")
     opts = sil.SilOptions(
         seed=3,
         controller="lqr_d_td",
@@ -52,8 +55,10 @@ def test_repro_command_gives_the_plant_its_dispersions_and_keeps_the_nominal_gnc
         guidance="trajectory",
         overrides={k: json.loads(v) for k, v in nominal.items()},
         plant_overrides={k: json.loads(v) for k, v in plant.items()},
+        control_overrides={k: json.loads(v) for k, v in control.items()},
     )
     prep = sil.prepare(opts)
+    assert prep.params["vtvl_control"]["lqr.gimbal_scale"] == 0.5  # the campaign's control law settings
     assert prep.params["vtvl_sim"]["landing_motor.thrust_scale"] == disp["landing_motor.thrust_scale"]  # exact
     assert prep.params["vtvl_guidance"]["vehicle.landing_motor.thrust_scale"] == 1.0
     assert prep.params["vtvl_control"]["vehicle.airframe.dry_mass_kg"] == 0.92

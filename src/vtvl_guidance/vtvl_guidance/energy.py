@@ -83,11 +83,15 @@ def predict_apogee(
     vertical_fraction: float = 1.0,
     tau_keep_s: float = math.inf,
     dt_s: float = 0.01,
+    z_pad_m: float | None = None,
 ) -> float:
     """The apogee (m, CG above the pad) of a vertical ascent from CG height ``z_m`` and speed ``vz_m_s``,
     ``tau_s`` after the ascent ignition, with the motor's curve times ``scale`` and only ``vertical_fraction`` of it
-    vertical until ``tau_keep_s`` after ignition (mass flow from the nominal curve; nose-first drag, quadratic)."""
+    vertical until ``tau_keep_s`` after ignition (mass flow from the nominal curve; nose-first drag, quadratic).
+    ``z_pad_m``: the CG height standing on the pad (computed from the model if not given)."""
     mot = model.ascent
+    if z_pad_m is None:
+        z_pad_m = model.standing_cg_height(model.ascent_mass_cg(0.0)[1])
     return float(
         _apogee(
             float(z_m),
@@ -102,7 +106,7 @@ def predict_apogee(
             model._mp,
             model.ascent_drag_coefficient,
             G,
-            model.standing_cg_height(model.ascent_mass_cg(0.0)[1]),
+            float(z_pad_m),
             float(dt_s),
         )
     )
@@ -121,8 +125,8 @@ class AscentEnergy:
         self.estimator.fired(model.t_ascent_ignition_s)
         self.burn_s = float(model.ascent.burn_time_s)
         self.tau_keep_s = self.burn_s - float(cfg.upright_before_burnout_s)
-        z_pad = model.standing_cg_height(_cg)
-        self.cap_m = predict_apogee(model, z_pad, 0.0, 0.0, cfg.apogee_cap_scale)
+        self.z_pad_m = model.standing_cg_height(_cg)
+        self.cap_m = predict_apogee(model, self.z_pad_m, 0.0, 0.0, cfg.apogee_cap_scale, z_pad_m=self.z_pad_m)
         self._tilts = np.linspace(0.0, float(cfg.max_cone_tilt_rad), 9)
         self.vertical_fraction = 1.0
 
@@ -141,7 +145,9 @@ class AscentEnergy:
             return 1.0, info
         ap = np.array(
             [
-                predict_apogee(self.model, z_m, vz_m_s, tau, est.scale, math.cos(th), self.tau_keep_s)
+                predict_apogee(
+                    self.model, z_m, vz_m_s, tau, est.scale, math.cos(th), self.tau_keep_s, z_pad_m=self.z_pad_m
+                )
                 for th in self._tilts
             ]
         )

@@ -84,6 +84,7 @@ class MissionSpec:
     dispersions: MissionDispersions = field(default_factory=MissionDispersions)
     vehicle_overrides: dict[str, Any] = field(default_factory=dict)  # the nominal vehicle's (the trade)
     guidance_overrides: dict[str, Any] = field(default_factory=dict)
+    control_overrides: dict[str, Any] = field(default_factory=dict)  # ControlConfig keys (--control-set)
 
 
 def _nominal(spec: MissionSpec) -> dict[str, Any]:
@@ -156,6 +157,7 @@ def repro_command(spec: MissionSpec, overrides: dict[str, Any]) -> str:
     parts.append(f"--guidance {spec.guidance}")
     parts += [f"--set {k}={fmt(v)}" for k, v in spec.vehicle_overrides.items()]
     parts += [f"--guidance-set {k}={fmt(v)}" for k, v in spec.guidance_overrides.items()]
+    parts += [f"--control-set {k}={fmt(v)}" for k, v in spec.control_overrides.items()]
     parts += [f"--plant-set {k}={fmt(v)}" for k, v in overrides.items()]
     return " ".join(parts)
 
@@ -177,6 +179,7 @@ def run_one(spec: MissionSpec) -> dict[str, Any]:
         config_dir=paths.config_dir(),
         guidance=spec.guidance,
         guidance_overrides=spec.guidance_overrides,
+        control_overrides=spec.control_overrides,
     )
     res = run_in_process(plant_v, spec.seed, cl, config_dir=paths.config_dir())
     s = res.summary
@@ -218,6 +221,7 @@ def run_mission_campaign(
     dispersions: MissionDispersions | None = None,
     vehicle_overrides: dict[str, Any] | None = None,
     guidance_overrides: dict[str, Any] | None = None,
+    control_overrides: dict[str, Any] | None = None,
     sweep: Sequence[float] = (),
     sweep_runs: int = 0,
     workers: int | None = None,
@@ -234,6 +238,7 @@ def run_mission_campaign(
         guidance=guidance,
         vehicle_overrides=dict(vehicle_overrides or {}),
         guidance_overrides=dict(guidance_overrides or {}),
+        control_overrides=dict(control_overrides or {}),
     )
     specs = [MissionSpec(first_seed + s, dispersions=disp, **common) for s in range(runs)]
     sweep_specs = [
