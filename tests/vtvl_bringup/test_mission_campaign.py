@@ -147,3 +147,30 @@ def test_the_default_run_flies_the_mission():
     # the options resolve to a graph the launcher accepts
     prep = sil.prepare(sil.SilOptions(controller=sil.DEFAULT_CONTROLLER, nav="riekf", guidance="trajectory"))
     assert prep.params["vtvl_guidance"]["scheme"] == "trajectory"
+
+
+@pytest.mark.parametrize(
+    ("kw", "key"),
+    [
+        ({"control_overrides": {"lqr.nonsense": 1.0}}, "lqr.nonsense"),
+        ({"guidance_overrides": {"trajectory.no_such_key": 1.0}}, "trajectory.no_such_key"),
+        ({"vehicle_overrides": {"airframe.dry_mass_kg": -1.0}}, "airframe.dry_mass_kg"),
+    ],
+)
+def test_a_bad_setting_fails_before_any_flight_and_names_its_key(kw, key):
+    """A bad --set / --guidance-set / --control-set key is refused up front with its name (not as a broken worker
+    pool), and the error survives the trip from a worker process (pickled with its fields)."""
+    import pickle
+
+    from vtvl_common.params import ConfigError
+
+    with pytest.raises(ConfigError) as exc:
+        M.run_mission_campaign(1, workers=1, progress=False, **kw)
+    assert key in str(exc.value)
+    back = pickle.loads(pickle.dumps(exc.value))
+    assert (back.source, back.key, back.reason, str(back)) == (
+        exc.value.source,
+        exc.value.key,
+        exc.value.reason,
+        str(exc.value),
+    )

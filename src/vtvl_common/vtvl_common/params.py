@@ -57,6 +57,9 @@ class ConfigError(ValueError):
         where = f"{self.source}: {key}" if key else self.source
         super().__init__(f"{where}: {reason}")
 
+    def __reduce__(self):  # picklable with its three fields: a campaign's worker process raises it to the parent
+        return (type(self), (self.source, self.key, self.reason))
+
 
 @dataclass(frozen=True)
 class ParamSpec:

@@ -213,6 +213,18 @@ def run_one(spec: MissionSpec) -> dict[str, Any]:
     }
 
 
+def _check_settings(common: dict[str, Any]) -> None:
+    """Build the nominal vehicle, the guidance and the control configuration once (ConfigError names a bad key)."""
+    from vtvl_guidance.config import GuidanceConfig
+
+    from vtvl_control.config import ControlConfig
+
+    spec = MissionSpec(0, **common)
+    from_flat(VehicleConfig, _nominal(spec), source="--set")
+    from_flat(GuidanceConfig, {"scheme": spec.guidance, **spec.guidance_overrides}, source="--guidance-set")
+    from_flat(ControlConfig, {"controller": spec.controller, **spec.control_overrides}, source="--control-set")
+
+
 def run_mission_campaign(
     runs: int,
     nav: str = "riekf",
@@ -240,6 +252,7 @@ def run_mission_campaign(
         guidance_overrides=dict(guidance_overrides or {}),
         control_overrides=dict(control_overrides or {}),
     )
+    _check_settings(common)  # a bad key fails here, naming it, before any worker flies
     specs = [MissionSpec(first_seed + s, dispersions=disp, **common) for s in range(runs)]
     sweep_specs = [
         (sig, MissionSpec(100_000 + s, dispersions=replace(disp, impulse_sigma=sig), **common))
