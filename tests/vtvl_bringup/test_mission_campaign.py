@@ -4,12 +4,14 @@ run_sil's --plant-set (the plant dispersed, guidance and control on the nominal 
 from __future__ import annotations
 
 import json
+import math
 import shlex
 
 import pytest
 
 from vtvl_bringup.campaign import mission as M
 from vtvl_bringup.launch import sil
+from vtvl_common.vehicle.config import VehicleConfig
 
 SUMMARY_KEYS = {
     "runs",
@@ -130,6 +132,10 @@ def test_two_runs_summary_and_outputs(tmp_path):
     fails = files["failures"].read_text()
     for r in res["runs"]:
         assert r["fired"] and r["phases"][:3] == ["PAD", "ASCENT", "COAST"]
+        # the gimbal works during the burn, and can turn at most 1 - cos(limit) of the thrust off the axis
+        lim = VehicleConfig().gimbal.limit_rad
+        assert 0.0 < r["gimbal_loss_pct"] <= 100.0 * (1.0 - math.cos(lim)) + 1e-9
+        assert 0.0 <= r["gimbal_at_limit_pct"] <= 100.0
         if r["verdict"] != "landed":
             assert r["command"] in fails
 

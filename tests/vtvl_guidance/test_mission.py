@@ -92,21 +92,22 @@ def test_thrust_estimator_recovers_the_motor_scale_and_the_ignition(scale):
     assert est.scale == pytest.approx(scale, abs=0.003)
 
 
-def test_thrust_estimator_reads_the_thrust_along_the_axis_with_the_gimbal_working():
-    """A landing cone works the gimbal between its limits: the thrust leaves the body axis by ±12° from one half
-    tick to the next. The estimator reads the thrust's part along the body axis, T cos δ, which is what the plans
-    fly (their thrust is along the axis; the deflected part across it averages out): on a tilted body it must read
-    cos 12° = 0.978 of the nominal motor, to 0.3 %. (Read as the whole magnitude instead, the plans took the motor
-    as stronger than it acts and 30 of 100 campaign runs landed against 61: docs/guidance.md.)"""
+def _flipping_burn(read: str) -> float:
+    """The estimate of a nominal burn in vacuum whose thrust leaves the body axis by ±12°, flipping every 10 ms (a
+    landing cone working the gimbal between its limits), on a body tilted 20° about n x, read ``read``."""
+    from vtvl_common.quaternion import rotate
+
     v = replace(_vehicle(), aero_enabled=False)
     m = GuidanceModel.from_config(v, CONFIG_DIR)
-    est = ThrustEstimator(m)
+    est = ThrustEstimator(m, read=read)
     t_fire = 10.0
     t_ig = t_fire + m.ignition_delay_s
     est.fired(t_fire)
     d = math.radians(12.0)
     tilt = math.radians(20.0)
-    axis = np.array([0.0, -math.sin(tilt), math.cos(tilt)])  # the body tilted 20° about n x
+    q = np.array([math.cos(0.5 * tilt), math.sin(0.5 * tilt), 0.0, 0.0])
+    axis = rotate(q, np.array([0.0, 0.0, 1.0]))
+    assert axis == pytest.approx([0.0, -math.sin(tilt), math.cos(tilt)])
     t, k = t_fire, 0
     while t < t_ig + 2.0:
         samples = []
@@ -117,9 +118,25 @@ def test_thrust_estimator_reads_the_thrust_along_the_axis_with_the_gimbal_workin
             a = float(m.landing_thrust(tau)) / float(m.landing_mass(max(tau, 0.0)))
             sd = d if (k // 2) % 2 == 0 else -d  # the deflection flips every 10 ms
             samples.append((t, np.array([a * math.sin(sd), 0.0, a * math.cos(sd)])))
-        est.update(samples, np.zeros(3), axis, 20.0)
+        est.update(samples, np.zeros(3), axis, 20.0, q_nb=q)
     assert est.detected
-    assert est.scale == pytest.approx(math.cos(d), abs=0.003)
+    return est.scale
+
+
+def test_thrust_estimator_reads_the_thrust_along_the_axis_with_the_gimbal_working():
+    """The estimator reads the thrust's part along the body axis by default, T cos δ, which is what plans that fly
+    the thrust along the axis can count on (the deflected part across it averages out): it must read cos 12° =
+    0.978 of the nominal motor, to 0.3 %. (Read as the whole magnitude by such plans, they took the motor as
+    stronger than it acts and 30 of 100 campaign runs landed against 61: docs/guidance.md.)"""
+    assert _flipping_burn("axial") == pytest.approx(math.cos(math.radians(12.0)), abs=0.003)
+
+
+def test_thrust_estimator_reads_the_whole_thrust_when_asked_for_its_magnitude():
+    """The same burn read with ``read="magnitude"`` (for plans that model the gimbal's deflection themselves,
+    ``trajectory.gimbal_loss``): the nominal motor, 1.000 to 0.3 %. An unknown read is refused by name."""
+    assert _flipping_burn("magnitude") == pytest.approx(1.0, abs=0.003)
+    with pytest.raises(ValueError, match="read must be"):
+        ThrustEstimator(GuidanceModel.from_config(_vehicle(), CONFIG_DIR), read="lateral")
 
 
 @pytest.mark.slow

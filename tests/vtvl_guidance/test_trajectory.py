@@ -348,6 +348,56 @@ def test_a_burn_lit_off_upright_loses_vertical_thrust_until_the_loop_rights_it()
     assert losses[2] < losses[1] < -0.5
 
 
+def test_the_gimbal_loss_leans_the_thrust_so_that_its_moment_turns_the_axis():
+    """With ``gimbal_loss`` the predicted thrust of a return to upright from 40° is the deflected thrust whose moment
+    about the CG drives the follower's angular acceleration: ``-l T (r x d) / I_t = α`` (the pivot ``l`` aft of the
+    CG) while the gimbal is inside its limit, and ``α`` cut to the gimbal's authority at it. Checked tick by tick
+    against an independent follower run on the same commands and the mass properties (a wrong sign of the lean, or
+    the lean along the turn, fails it). The return costs vertical thrust (the thrust leans outward while the turn
+    toward upright starts), and without ``gimbal_loss`` the prediction is the bare axis until the follower settles."""
+    from vtvl_guidance.trajectory import AxisFollower, BurnPlan
+
+    from vtvl_common.vehicle.massprops import mass_properties
+
+    m = _model()
+    dt, nt, t0 = 0.02, 40, 0.5  # ticks of the sustain, 0.5 s after ignition (t_ig = 0)
+    tn = t0 + dt * np.arange(nt + 1)
+    A = np.full(nt, 14.0)
+    up = BurnPlan(tn, tn, tn, np.column_stack([np.zeros(nt), np.zeros(nt), A]), A, 0.0, 0.0, "optimal", 0.0)
+    th0 = math.radians(40.0)
+    ax = np.array([math.sin(th0), 0.0, math.cos(th0)])
+    auth = m.turn_authority_law(0.0, 1.0, 2.0)
+    r = ConingRealiser(2.0)
+    bare = r.predict_swing(up, t0, dt, tn, ax, 0.0, AxisFollower(ax, [0.0, 0.0, 0.0]), auth)
+    lean = r.predict_swing(up, t0, dt, tn, ax, 0.0, AxisFollower(ax, [0.0, 0.0, 0.0]), auth, gimbal_loss=True)
+    ref = AxisFollower(ax, [0.0, 0.0, 0.0])
+    sin_max = math.sin(m.vehicle.gimbal.limit_rad)
+    saturated = inside = 0
+    for k in range(nt):
+        tau = t0 + k * dt
+        settled = ref.settled  # without gimbal_loss the prediction drops the follower once it has settled
+        rk = np.array(ref.step((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), auth(tau), dt))
+        alpha = np.array(ref.alpha)
+        bare_axis = np.array([0.0, 0.0, 1.0]) if settled else rk
+        assert bare[k] / dt + up.a_n[k] == pytest.approx(A[k] * bare_axis, abs=1e-9)  # the bare axis
+        d = (lean[k] / dt + up.a_n[k]) / A[k]  # the predicted thrust direction
+        assert np.linalg.norm(d) == pytest.approx(1.0, abs=1e-9)
+        _mass, cg, it, _ia = mass_properties(m.ascent_impulse_ns, float(m.landing_impulse(tau)), m._mp)
+        thrust, arm = float(m.landing_thrust(tau)), cg - m.vehicle.gimbal.pivot_from_tail_m
+        moment = -arm * thrust * np.cross(rk, d) / it
+        limit = thrust * arm * sin_max / it
+        na = float(np.linalg.norm(alpha))
+        want = alpha if na <= limit else alpha * limit / na
+        saturated += na > 1.05 * limit
+        inside += 0.05 * limit < na < 0.95 * limit
+        assert moment == pytest.approx(want, abs=1e-6 * limit)
+    assert saturated >= 2 and inside >= 2  # both regimes were checked
+    assert lean[:, 2].sum() < bare[:, 2].sum() - 0.01  # the return costs vertical velocity
+    # the loss is the turn's: it is over once the axis has come upright
+    loss = bare[:, 2] - lean[:, 2]
+    assert np.abs(loss[-5:]).max() < 0.01 * loss[:10].max()
+
+
 def test_with_the_loop_lag_the_realised_tilt_follows_the_commanded_one_from_where_the_axis_points():
     """With ``lag_s`` the plan's realised vertical share is the first-order response to its commands from the axis
     now (interval means of ``z' = (c_z - z) / τ``, integrated here independently on a fine grid); without a lag the

@@ -140,6 +140,14 @@ class TrajectorySection:
         "with slew_model: once the axis has come within this of the command after ignition the plans drop the slew"
         " model (0: keep it through the burn)",
     )
+    gimbal_loss: bool = spec(
+        False,
+        "-",
+        doc="with slew_model: the plans see the thrust the gimbal turns off the body axis to turn it (the follower's"
+        " angular acceleration gives the deflection: T cos δ along the axis, T sin δ across it), the follower kept"
+        " through the burn (a return to upright costs vertical thrust), and the thrust estimator reads the thrust's"
+        " magnitude, not its axial part",
+    )
     slew_natural_frequency_rad_s: float = spec(
         11.0, "rad/s", 0.5, 100.0, "the attitude loop as the slew model sees it: natural frequency"
     )

@@ -98,9 +98,14 @@ class ThrustEstimator:
     and the scale is the ratio of the measured to the nominal impulse since then (once 2 N s have accrued).
     """
 
-    def __init__(self, model: GuidanceModel, onset_n: float = 3.0, motor: str = "landing"):
+    def __init__(self, model: GuidanceModel, onset_n: float = 3.0, motor: str = "landing", read: str = "axial"):
         if motor not in ("landing", "ascent"):
             raise ValueError(f"ThrustEstimator: motor must be 'landing' or 'ascent', not {motor!r}")
+        if read not in ("axial", "magnitude"):
+            raise ValueError(f"ThrustEstimator: read must be 'axial' or 'magnitude', not {read!r}")
+        # "axial": the thrust along the body axis, T cos δ (what plans that fly the thrust along the axis can count
+        # on); "magnitude": |m f - F_aero|, T itself (for plans that model the gimbal's deflection themselves)
+        self.read = read
         self.model = model
         self.onset_n = onset_n
         self._ascent = motor == "ascent"
@@ -159,9 +164,11 @@ class ThrustEstimator:
         axis_n: np.ndarray,
         z_m: float,
         feet_height_m: float = math.inf,
+        q_nb: np.ndarray | None = None,
     ) -> None:
         """Feed the tick's accelerometer samples ``(t_s, f_b)``. Within 0.1 m of the ground the estimate is frozen
-        (the legs' reaction would read as thrust)."""
+        (the legs' reaction would read as thrust). The magnitude read needs the attitude ``q_nb`` (the specific force
+        is rotated to n, where the model's aero force is)."""
         if self.t_fire is None or feet_height_m < 0.1:
             return
         m_ = self.model
@@ -171,7 +178,10 @@ class ThrustEstimator:
             tau = t - (self.t_ignition or t)
             m, cg = self._mass_cg(tau)
             fa = m_.aero_force_n(v_n, axis_n, z_m, cg)
-            t_meas = m * float(f[2]) - float(np.dot(fa, axis_n))
+            if self.read == "magnitude" and q_nb is not None:
+                t_meas = float(np.linalg.norm(m * rotate(q_nb, np.asarray(f, dtype=float)) - fa))
+            else:
+                t_meas = m * float(f[2]) - float(np.dot(fa, axis_n))
             if not self.detected:
                 if t_meas > self.onset_n:
                     self.detected = True
@@ -208,7 +218,9 @@ class Guidance:
         self.tick_s = model.tick_s
         self.opt = LandingOptimizer(model, self.cfg.trajectory.to_trajectory_config())
         self.realiser = ConingRealiser(self.cfg.trajectory.cone_rate_rad_s, lead_s=self.cfg.trajectory.lead_s)
-        self.thrust = ThrustEstimator(model)
+        tc = self.cfg.trajectory
+        self._gimbal_loss = bool(tc.gimbal_loss and tc.slew_model)
+        self.thrust = ThrustEstimator(model, read="magnitude" if self._gimbal_loss else "axial")
         self.energy = None
         if self.cfg.ascent.energy_management and model.ascent is not None:
             from .energy import AscentEnergy
@@ -325,6 +337,7 @@ class Guidance:
                 0.0,
                 fol,
                 auth,
+                self._gimbal_loss,
             )
 
         return swing
@@ -422,7 +435,7 @@ class Guidance:
         tilt = math.acos(float(np.clip(axis[2], -1.0, 1.0)))
         feet = self.model.feet_height(float(nav.p_n[2]), tilt, cg) if valid else math.inf
         if self.fired:
-            self.thrust.update(imu, nav.v_n, axis, float(nav.p_n[2]), feet)
+            self.thrust.update(imu, nav.v_n, axis, float(nav.p_n[2]), feet, q)
             t_ig = self.thrust.t_ignition
             self.phases.t_burnout_s = (t_ig if t_ig is not None else math.inf) + self.model.landing_burn_s
         phase = self.phases.step(t, [f for _t, f in imu], np.asarray(nav.v_n, float), valid, feet)
@@ -472,7 +485,8 @@ class Guidance:
                 tc = self.cfg.trajectory
                 # the slew model covers the righting after ignition; once the axis has come onto the command, the
                 # loop tracks the cone as the swing prediction already assumes
-                fol = self._follower(nav, axis) if tc.slew_model and not self._righted else None
+                # (with the gimbal's loss the follower runs through the burn: the returns to upright are in it)
+                fol = self._follower(nav, axis) if tc.slew_model and (self._gimbal_loss or not self._righted) else None
                 auth = None
                 if fol is not None:
                     auth = self.model.turn_authority_law(t_ig, self.thrust.scale, tc.slew_authority_factor)
@@ -483,7 +497,9 @@ class Guidance:
                     prev, lead = self.plan, 0.0 if self.plan.c_n is not None else tc.plan_lead_s
 
                     def swing(tn, _A, prev=prev, lead=lead, t=t, axis=axis, fol=fol, auth=auth):
-                        return self.realiser.predict_swing(prev, t, self.tick_s, tn, axis, lead, fol, auth)
+                        return self.realiser.predict_swing(
+                            prev, t, self.tick_s, tn, axis, lead, fol, auth, self._gimbal_loss
+                        )
 
                 elif fol is not None:
                     swing = self._upright_swing(t, fol, self.thrust.scale, t_ig)

@@ -518,8 +518,9 @@ def _axis_from(a: np.ndarray, tilt_cos: float) -> np.ndarray:
 
 @njit(cache=True)
 def _follower_step(st, ux, uy, uz, wux, wuy, wuz, kp, kd, alpha_max, dt_s):
-    """:meth:`AxisFollower.step` on its state ``st = [r (3), w (3), settled]`` (updated in place); returns the axis
-    over the tick. Compiled: the swing prediction runs it every tick of every prediction."""
+    """:meth:`AxisFollower.step` on its state ``st = [r (3), w (3), settled, alpha (3)]`` (updated in place; alpha is
+    the angular acceleration of the tick, across the axis); returns the axis over the tick. Compiled: the swing
+    prediction runs it every tick of every prediction."""
     rx, ry, rz = st[0], st[1], st[2]
     wx, wy, wz = st[3], st[4], st[5]
     cx, cy, cz = ry * uz - rz * uy, rz * ux - rx * uz, rx * uy - ry * ux
@@ -568,6 +569,7 @@ def _follower_step(st, ux, uy, uz, wux, wuy, wuz, kp, kd, alpha_max, dt_s):
     d = wx * rx + wy * ry + wz * rz
     st[0], st[1], st[2] = rx, ry, rz
     st[3], st[4], st[5] = wx - d * rx, wy - d * ry, wz - d * rz
+    st[7], st[8], st[9] = alx, aly, alz
     rel = math.sqrt(dwx * dwx + dwy * dwy + dwz * dwz)
     st[6] = 1.0 if (alpha_max > 0.0 and ang < 0.01 and rel < 0.05) else 0.0
     return rx, ry, rz
@@ -589,7 +591,7 @@ class AxisFollower:
         r = r / np.linalg.norm(r)
         w = np.asarray(omega_n, dtype=float)
         w = w - float(np.dot(w, r)) * r
-        self.state = np.array([r[0], r[1], r[2], w[0], w[1], w[2], 0.0])
+        self.state = np.array([r[0], r[1], r[2], w[0], w[1], w[2], 0.0, 0.0, 0.0, 0.0])
         self.kp = wn_rad_s * wn_rad_s
         self.kd = 2.0 * zeta * wn_rad_s
 
@@ -609,6 +611,11 @@ class AxisFollower:
     @property
     def settled(self) -> bool:
         return bool(self.state[6])
+
+    @property
+    def alpha(self) -> tuple[float, float, float]:
+        """The angular acceleration of the last step (rad/s², n, across the axis)."""
+        return float(self.state[7]), float(self.state[8]), float(self.state[9])
 
     def step(self, u, w_u, alpha_max: float, dt_s: float):
         """Advance one tick toward the unit direction ``u`` (turning at ``w_u``); returns the axis over the tick."""
@@ -708,11 +715,13 @@ def _predict_swing(
     gimbal_sin,
     pivot_m,
     constant,
+    gimbal_loss,
     nout,
 ):
-    """The loop of :meth:`ConingRealiser.predict_swing`, compiled. ``fol`` is the follower's state (its last entry
+    """The loop of :meth:`ConingRealiser.predict_swing`, compiled. ``fol`` is the follower's state (its entry 6
     < 0: none); ``mode`` 0 bounds its angular acceleration by ``constant``, 1 by ``factor`` times
-    :func:`turn_authority_at`."""
+    :func:`turn_authority_at`. With ``gimbal_loss`` (mode 1) the follower runs to the end (it is not dropped once
+    settled) and the thrust is turned off the axis by the deflection that drives its angular acceleration."""
     out = np.zeros((nout, 3))
     following = fol[6] >= 0.0
     have_prev = False
@@ -736,16 +745,32 @@ def _predict_swing(
                 wx = wy = wz = 0.0
             have_prev = True
             px, py, pz = rx, ry, rz
+            full = 0.0
             if mode == 0:
                 alpha = constant
             else:
-                alpha = factor * turn_authority_at(
+                full = turn_authority_at(
                     t[i] - t_ig, scale, time_s, thrust_n, cum_impulse_ns, ascent_impulse_ns, mp, gimbal_sin, pivot_m
                 )
+                alpha = factor * full
             rx, ry, rz = _follower_step(fol, rx, ry, rz, wx, wy, wz, kp, kd, alpha, dt_s)
-            if fol[6] != 0.0:
+            if fol[6] != 0.0 and not gimbal_loss:
                 following = False
             ux, uy, uz = rx, ry, rz
+            if gimbal_loss and full > 0.0:
+                # the thrust that turns the axis is not along it: I r'' = -T l sin δ e (the pivot aft of the CG),
+                # so the thrust leans by δ against the axis' angular acceleration alpha x r, sin δ = |alpha| I /
+                # (T l), at most the gimbal's limit; the axial part is T cos δ
+                gx, gy, gz = fol[7], fol[8], fol[9]
+                ga = math.sqrt(gx * gx + gy * gy + gz * gz)
+                if ga > 1e-9:
+                    sd = gimbal_sin * min(ga / full, 1.0)
+                    cd = math.sqrt(max(1.0 - sd * sd, 0.0))
+                    # alpha x r / |alpha| (alpha is across r, so the product is a unit vector)
+                    ex = (gy * rz - gz * ry) / ga
+                    ey = (gz * rx - gx * rz) / ga
+                    ez = (gx * ry - gy * rx) / ga
+                    rx, ry, rz = cd * rx - sd * ex, cd * ry - sd * ey, cd * rz - sd * ez
         if t[i] + 0.5 * dt_s < tn0:  # before the first node (the ignition delay): no thrust, no interval
             cx, cy, cz = ux, uy, uz
             continue
@@ -807,6 +832,7 @@ class ConingRealiser:
         lead_s: float,
         follower: AxisFollower | None = None,
         authority: TurnAuthority | None = None,
+        gimbal_loss: bool = False,
     ) -> np.ndarray:
         """The velocity (len(tn) - 1, 3) the realised thrust adds to ``plan``'s means over each interval of ``tn``:
         this law run forward from its present state, tick by tick, with the attitude loop following. A cone swings
@@ -816,7 +842,12 @@ class ConingRealiser:
         With a ``follower`` (the body axis and rate now) and ``authority`` (its angular-acceleration bound over
         time, :meth:`GuidanceModel.turn_authority_law`), the thrust axis reaches the commanded direction through the
         attitude loop's slew instead of at once, until it has settled on it: a burn lit while the vehicle rocks or
-        points down first thrusts along where it points. Neither the realiser nor the follower is changed."""
+        points down first thrusts along where it points. Neither the realiser nor the follower is changed.
+
+        ``gimbal_loss`` (with a follower and the motor's ``authority``): the follower runs to the end of ``tn``
+        rather than until it settles, and the thrust leans off the axis by the deflection that drives the follower's
+        angular acceleration (``sin δ = |α| I / (T l)``, at most the gimbal's limit): a turn, a return to upright
+        above all, costs ``T (1 - cos δ)`` of the axial thrust and leans the rest against the turn."""
         nout = len(tn) - 1
         steps = max(0, math.ceil((tn[-1] - 1e-9 - t0_s) / dt_s))
         if steps == 0:
@@ -832,7 +863,7 @@ class ConingRealiser:
             fol, kp, kd = follower.state.copy(), follower.kp, follower.kd
             args = authority.kernel_args()
         else:
-            fol, kp, kd = np.full(7, -1.0), 0.0, 0.0
+            fol, kp, kd = np.full(10, -1.0), 0.0, 0.0
             args = TurnAuthority().kernel_args()
         ax_n = np.asarray(axis_n, dtype=float)
         return _predict_swing(
@@ -854,6 +885,7 @@ class ConingRealiser:
             float(kp),
             float(kd),
             *args,
+            bool(gimbal_loss),
             nout,
         )
 

@@ -30,6 +30,11 @@ class FlightSummary:
         self.touchdown: dict[str, Any] | None = None  # values of the first contact
         self.end: dict[str, Any] | None = None  # values of the flight_end event
         self.end_reason = "running"
+        # the landing burn's thrust, and its part along the body axis (the gimbal turns the rest off it)
+        self._burn_thrust = 0.0
+        self._burn_axial = 0.0
+        self._burn_ticks = 0
+        self._burn_at_limit = 0
 
     def update(self, out: Any) -> None:
         """Take one tick output (``out.truth``, ``out.events``)."""
@@ -40,6 +45,15 @@ class FlightSummary:
             self.apogee_m, self.apogee_t_s = z, float(tr.t_s)
         self.max_speed_m_s = max(self.max_speed_m_s, float(np.linalg.norm(tr.v_n)))
         self.max_tilt_rad = max(self.max_tilt_rad, float(tilt_angle(np.asarray(tr.q_nb, dtype=float))))
+        act = getattr(out, "actuators", None)
+        if act is not None and act.thrust_landing_n > 0.0:
+            # theta_x = atan2(-f_y, f_z), theta_y = atan2(f_x, f_z): the axial share f_z / |f| of the thrust
+            tx, ty = math.tan(act.gimbal_x_rad), math.tan(act.gimbal_y_rad)
+            axial = 1.0 / math.sqrt(1.0 + tx * tx + ty * ty)
+            self._burn_thrust += act.thrust_landing_n
+            self._burn_axial += act.thrust_landing_n * axial
+            self._burn_ticks += 1
+            self._burn_at_limit += math.acos(min(axial, 1.0)) >= 0.98 * self.cfg.gimbal.limit_rad
         for ev in out.events:
             self.add_event(ev.t_s, ev.name, ev.message, ev.values)
 
@@ -85,6 +99,10 @@ class FlightSummary:
             "final_position_m": [end.get("final_x_m"), end.get("final_y_m")] if "final_x_m" in end else None,
             "final_tilt_deg": math.degrees(end["final_tilt_rad"]) if "final_tilt_rad" in end else None,
             "miss_m": end.get("miss_m"),
+            # what the gimbal cost the landing burn: 1 - (thrust along the body axis) / thrust, over the burn's
+            # ticks, and the share of those ticks with the gimbal at its limit (None: no landing burn)
+            "landing_gimbal_loss": 1.0 - self._burn_axial / self._burn_thrust if self._burn_thrust > 0 else None,
+            "landing_gimbal_at_limit": self._burn_at_limit / self._burn_ticks if self._burn_ticks else None,
             "sim_time_s": self.sim_time_s,
             "wall_time_s": wall_time_s,
             "real_time_factor": self.sim_time_s / wall_time_s if wall_time_s > 0 else None,

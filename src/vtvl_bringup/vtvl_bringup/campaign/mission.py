@@ -206,6 +206,10 @@ def run_one(spec: MissionSpec) -> dict[str, Any]:
         "fire_tilt_deg": math.degrees(g.fire_log[0]["tilt_rad"]) if g is not None and g.fire_log else None,
         "fire_rate_rad_s": g.fire_log[0]["rate_rad_s"] if g is not None and g.fire_log else None,
         "thrust_scale_estimate": g.thrust.scale if g is not None else None,
+        "gimbal_loss_pct": 100.0 * s["landing_gimbal_loss"] if s.get("landing_gimbal_loss") is not None else None,
+        "gimbal_at_limit_pct": (
+            100.0 * s["landing_gimbal_at_limit"] if s.get("landing_gimbal_at_limit") is not None else None
+        ),
         "phases": [p for _t, p in g.phases.history] if g is not None else [],
         "solve_ms": solve_ms,
         "dispersions": disp,
@@ -300,6 +304,7 @@ def summarize(runs: list[dict[str, Any]]) -> dict[str, Any]:
     miss = [r["miss_m"] for r in runs if r["miss_m"] is not None]
     early = [r for r in runs if r["contact_after_burnout_s"] is not None and r["contact_after_burnout_s"] < 0.0]
     solve = [x for r in runs for x in r.get("solve_ms", [])]
+    gloss = [r["gimbal_loss_pct"] for r in runs if r.get("gimbal_loss_pct") is not None]
     return {
         "runs": len(runs),
         "landed": len(landed),
@@ -314,6 +319,9 @@ def summarize(runs: list[dict[str, Any]]) -> dict[str, Any]:
         "solve_ms_p50": _pct(solve, 50),
         "solve_ms_p99": _pct(solve, 99),
         "solve_ms_max": float(max(solve)) if solve else None,
+        # the landing burn's thrust the gimbal turned off the body axis, % (run_one)
+        "gimbal_loss_p50_pct": _pct(gloss, 50),
+        "gimbal_loss_p95_pct": _pct(gloss, 95),
     }
 
 
@@ -369,9 +377,9 @@ def write_outputs(result: dict[str, Any], out_dir: str | Path, plots: bool = Tru
     lines += [
         "",
         "| seed | verdict | contact m/s | tilt ° | after burnout s | relifts | miss m | 1-D surplus m/s "
-        "| tilt at fire ° | rate at fire rad/s |",
+        "| tilt at fire ° | rate at fire rad/s | motor drawn / estimated | gimbal loss % (at limit %) |",
     ]
-    lines.append("|---|---|---|---|---|---|---|---|---|---|")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     fails = [r for r in result["runs"] if r["verdict"] != vd.LANDED]
 
     for r in fails:
@@ -379,7 +387,10 @@ def write_outputs(result: dict[str, Any], out_dir: str | Path, plots: bool = Tru
             f"| {r['seed']} | {r['verdict']} | {f(r['contact_speed_m_s'], '.2f')} | {f(r['contact_tilt_deg'], '.1f')} "
             f"| {f(r['contact_after_burnout_s'], '.3f')} | {r['relifts']} | {f(r['miss_m'], '.1f')} "
             f"| {f(r.get('surplus_1d_m_s'), '+.2f')} | {f(r.get('fire_tilt_deg'), '.0f')} "
-            f"| {f(r.get('fire_rate_rad_s'), '.1f')} |"
+            f"| {f(r.get('fire_rate_rad_s'), '.1f')} "
+            f"| {f(r['dispersions'].get('landing_motor.thrust_scale'), '.3f')} / "
+            f"{f(r.get('thrust_scale_estimate'), '.3f')} "
+            f"| {f(r.get('gimbal_loss_pct'), '.2f')} ({f(r.get('gimbal_at_limit_pct'), '.0f')}) |"
         )
     lines.append("")
     for r in fails:
