@@ -133,7 +133,7 @@ def test_thrust_estimator_reads_the_thrust_along_the_axis_with_the_gimbal_workin
 
 def test_thrust_estimator_reads_the_whole_thrust_when_asked_for_its_magnitude():
     """The same burn read with ``read="magnitude"`` (for plans that model the gimbal's deflection themselves,
-    ``trajectory.gimbal_loss``): the nominal motor, 1.000 to 0.3 %. An unknown read is refused by name."""
+    ``trajectory.thrust_read``): the nominal motor, 1.000 to 0.3 %. An unknown read is refused by name."""
     assert _flipping_burn("magnitude") == pytest.approx(1.0, abs=0.003)
     with pytest.raises(ValueError, match="read must be"):
         ThrustEstimator(GuidanceModel.from_config(_vehicle(), CONFIG_DIR), read="lateral")

@@ -91,7 +91,7 @@ class TrajectorySection:
         "largest tilt over the upright end of the burn (more leaves it authority over the horizontal velocity)",
     )
     aim_height_m: float = spec(
-        0.04, "m", 0.0, 2.0, "feet above the ground at burnout (the fall after it: 0.89 m/s from 4 cm)"
+        0.025, "m", 0.0, 2.0, "feet above the ground at burnout (the fall after it: 0.70 m/s from 2.5 cm)"
     )
     pad_weight_1_s2: float = spec(0.05, "1/s^2", 0.0, 100.0, "cost of the miss distance, (m/s)^2 per m^2")
     speed_limit_m_s: float = spec(
@@ -141,12 +141,18 @@ class TrajectorySection:
         " model (0: keep it through the burn)",
     )
     gimbal_loss: bool = spec(
-        False,
+        True,
         "-",
         doc="with slew_model: the plans see the thrust the gimbal turns off the body axis to turn it (the follower's"
         " angular acceleration gives the deflection: T cos δ along the axis, T sin δ across it), the follower kept"
-        " through the burn (a return to upright costs vertical thrust), and the thrust estimator reads the thrust's"
-        " magnitude, not its axial part",
+        " through the burn (a return to upright costs vertical thrust)",
+    )
+    thrust_read: str = spec(
+        "axial",
+        "",
+        doc="what the thrust estimator reads from the accelerometer: the thrust along the body axis (T cos δ) or its"
+        " magnitude (T)",
+        choices=("axial", "magnitude"),
     )
     slew_natural_frequency_rad_s: float = spec(
         11.0, "rad/s", 0.5, 100.0, "the attitude loop as the slew model sees it: natural frequency"

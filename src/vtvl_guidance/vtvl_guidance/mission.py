@@ -220,7 +220,7 @@ class Guidance:
         self.realiser = ConingRealiser(self.cfg.trajectory.cone_rate_rad_s, lead_s=self.cfg.trajectory.lead_s)
         tc = self.cfg.trajectory
         self._gimbal_loss = bool(tc.gimbal_loss and tc.slew_model)
-        self.thrust = ThrustEstimator(model, read="magnitude" if self._gimbal_loss else "axial")
+        self.thrust = ThrustEstimator(model, read=tc.thrust_read)
         self.energy = None
         if self.cfg.ascent.energy_management and model.ascent is not None:
             from .energy import AscentEnergy
