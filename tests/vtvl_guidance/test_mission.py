@@ -143,7 +143,8 @@ def test_thrust_estimator_reads_the_whole_thrust_when_asked_for_its_magnitude():
 def test_a_guided_flight_in_process_fires_once_and_follows_the_phases():
     """The whole mission with the true state (the in-process runner, as run_sil --guidance trajectory --nav truth):
     the ascent stays over the pad, guidance fires the landing motor exactly once while descending, the phases come in
-    order, the landing burn is planned at every tick, and every solve stays well inside the 20 ms budget."""
+    order, and the landing burn is planned at every tick (its time is the benchmark's: scripts/bench.py; a test does
+    not assert wall-clock times)."""
     from vtvl_bringup.campaign.runner import ClosedLoop, run_in_process
 
     v = _vehicle(dry_mass_kg=0.85)
@@ -171,7 +172,6 @@ def test_a_guided_flight_in_process_fires_once_and_follows_the_phases():
     assert fire["t_s"] == pytest.approx(g.t_fire, abs=1e-9)
     burn = [p for p in g.plan_log if p["ok"]]
     assert len(burn) >= 0.9 * (3.4 / 0.02)
-    assert max(p["solve_s"] for p in g.plan_log) < 0.2
     # the landing motor's real impulse is the nominal one here; the estimate reads what it delivers along the body
     # axis while the gimbal works (T cos δ, the truth's actuators), to 1 % before contact
     t_ig = g.thrust.t_ignition
@@ -248,7 +248,10 @@ def test_a_tie_on_the_expected_cost_is_decided_by_the_nominal_motor():
             t, z, vz = t + 0.005, z + 0.005 * vz, vz - 9.5 * 0.005
         return out
 
+    # this fall is flat near its minimum with the plans of the last stop's reference (no gimbal-loss model, the 4 cm
+    # aim); the reference's plans put its minimum sharper here (the tie logic is what is tested, not where it bites)
     c = GuidanceConfig()
+    c = replace(c, trajectory=replace(c.trajectory, gimbal_loss=False, aim_height_m=0.04))
     seq = fall(Guidance(m, c))
     ties = [(t, i) for t, f, i in seq if i.get("tie")]
     assert ties, "no tie along the fall"
