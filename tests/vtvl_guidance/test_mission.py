@@ -133,10 +133,15 @@ def test_thrust_estimator_reads_the_thrust_along_the_axis_with_the_gimbal_workin
 
 def test_thrust_estimator_reads_the_whole_thrust_when_asked_for_its_magnitude():
     """The same burn read with ``read="magnitude"`` (for plans that model the gimbal's deflection themselves,
-    ``trajectory.thrust_read``): the nominal motor, 1.000 to 0.3 %. An unknown read is refused by name."""
+    ``trajectory.thrust_read``): the nominal motor, 1.000 to 0.3 %. An unknown read is refused by name, and the
+    magnitude read without the attitude."""
     assert _flipping_burn("magnitude") == pytest.approx(1.0, abs=0.003)
+    m = GuidanceModel.from_config(_vehicle(), CONFIG_DIR)
     with pytest.raises(ValueError, match="read must be"):
-        ThrustEstimator(GuidanceModel.from_config(_vehicle(), CONFIG_DIR), read="lateral")
+        ThrustEstimator(m, read="lateral")
+    est = ThrustEstimator(m, read="magnitude")  # the magnitude needs the attitude: refused without it, not guessed
+    with pytest.raises(ValueError, match="needs the attitude"):
+        est.update([(1.0, np.array([0.0, 0.0, 9.8]))], np.zeros(3), np.array([0.0, 0.0, 1.0]), 20.0)
 
 
 @pytest.mark.slow

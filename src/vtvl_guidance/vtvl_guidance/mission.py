@@ -169,6 +169,8 @@ class ThrustEstimator:
         """Feed the tick's accelerometer samples ``(t_s, f_b)``. Within 0.1 m of the ground the estimate is frozen
         (the legs' reaction would read as thrust). The magnitude read needs the attitude ``q_nb`` (the specific force
         is rotated to n, where the model's aero force is)."""
+        if self.read == "magnitude" and q_nb is None and samples:
+            raise ValueError("ThrustEstimator: the magnitude read needs the attitude q_nb")
         if self.t_fire is None or feet_height_m < 0.1:
             return
         m_ = self.model
@@ -178,7 +180,7 @@ class ThrustEstimator:
             tau = t - (self.t_ignition or t)
             m, cg = self._mass_cg(tau)
             fa = m_.aero_force_n(v_n, axis_n, z_m, cg)
-            if self.read == "magnitude" and q_nb is not None:
+            if self.read == "magnitude":
                 t_meas = float(np.linalg.norm(m * rotate(q_nb, np.asarray(f, dtype=float)) - fa))
             else:
                 t_meas = m * float(f[2]) - float(np.dot(fa, axis_n))
