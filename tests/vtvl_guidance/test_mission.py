@@ -92,9 +92,10 @@ def test_thrust_estimator_recovers_the_motor_scale_and_the_ignition(scale):
     assert est.scale == pytest.approx(scale, abs=0.003)
 
 
-def _flipping_burn(read: str) -> float:
+def _flipping_burn(read: str, share: float = 1.0) -> float:
     """The estimate of a nominal burn in vacuum whose thrust leaves the body axis by ±12°, flipping every 10 ms (a
-    landing cone working the gimbal between its limits), on a body tilted 20° about n x, read ``read``."""
+    landing cone working the gimbal between its limits), on a body tilted 20° about n x, read ``read``, with the
+    plans' predicted axial share ``share`` fed every tick."""
     from vtvl_common.quaternion import rotate
 
     v = replace(_vehicle(), aero_enabled=False)
@@ -118,8 +119,10 @@ def _flipping_burn(read: str) -> float:
             a = float(m.landing_thrust(tau)) / float(m.landing_mass(max(tau, 0.0)))
             sd = d if (k // 2) % 2 == 0 else -d  # the deflection flips every 10 ms
             samples.append((t, np.array([a * math.sin(sd), 0.0, a * math.cos(sd)])))
-        est.update(samples, np.zeros(3), axis, 20.0, q_nb=q)
+        est.update(samples, np.zeros(3), axis, 20.0, q_nb=q, share=share)
     assert est.detected
+    # the magnitude is kept whatever the read (the upright end's motor, trajectory.upright_read): the motor itself
+    assert est.scale_magnitude == pytest.approx(1.0, abs=0.003)
     return est.scale
 
 
@@ -144,6 +147,21 @@ def test_thrust_estimator_reads_the_whole_thrust_when_asked_for_its_magnitude():
         est.update([(1.0, np.array([0.0, 0.0, 9.8]))], np.zeros(3), np.array([0.0, 0.0, 1.0]), 20.0)
 
 
+def test_the_net_axial_read_divides_out_the_predicted_turns_and_keeps_the_rest():
+    """``read="axial_net"``: the axial read with the nominal impulse weighted by the axial share the plans predicted.
+    Predicted exactly (cos 12°, the flips seen coming), the deflection is the plans' to count and the read is the
+    motor, 1.000; predicted as cos 8°, what the plans did not see stays in the read, cos 12° / cos 8°; predicted as
+    nothing (share 1) it is the axial read. The other reads ignore the share, and a share outside (0, 1] is refused."""
+    c12, c8 = math.cos(math.radians(12.0)), math.cos(math.radians(8.0))
+    assert _flipping_burn("axial_net", c12) == pytest.approx(1.0, abs=0.003)
+    assert _flipping_burn("axial_net", c8) == pytest.approx(c12 / c8, abs=0.003)
+    assert _flipping_burn("axial_net") == pytest.approx(_flipping_burn("axial"), abs=1e-12)
+    assert _flipping_burn("axial", c12) == pytest.approx(_flipping_burn("axial"), abs=1e-12)
+    m = GuidanceModel.from_config(_vehicle(), CONFIG_DIR)
+    with pytest.raises(ValueError, match="predicted axial share"):
+        ThrustEstimator(m, read="axial_net").update([], np.zeros(3), np.array([0.0, 0.0, 1.0]), 20.0, share=1.2)
+
+
 @pytest.mark.slow
 def test_a_guided_flight_in_process_fires_once_and_follows_the_phases():
     """The whole mission with the true state (the in-process runner, as run_sil --guidance trajectory --nav truth):
@@ -163,11 +181,18 @@ def test_a_guided_flight_in_process_fires_once_and_follows_the_phases():
         guidance="trajectory",
         guidance_overrides={"ascent.energy_management": False},
     )
+    g = cl.guidance
+    shares = []  # the axial share the last replan predicted, as the estimator is given it each tick
+
+    def update(samples, *args, _orig=g.thrust.update, **kw):
+        shares.append((samples[-1][0] if samples else math.nan, args[5] if len(args) > 5 else kw.get("share", 1.0)))
+        _orig(samples, *args, **kw)
+
+    g.thrust.update = update
     res = run_in_process(v, 0, cl, config_dir=CONFIG_DIR, keep_outputs=True)
     s = res.summary
     names = [e["name"] for e in s["events"]]
     assert names.count("landing_fire_command") == 1
-    g = cl.guidance
     phases = [p for _t, p in g.phases.history]
     assert phases[:5] == ["PAD", "ASCENT", "COAST", "DESCENT", "LANDING_BURN"]
     fire = next(e for e in s["events"] if e["name"] == "landing_fire_command")
@@ -191,6 +216,13 @@ def test_a_guided_flight_in_process_fires_once_and_follows_the_phases():
     assert nom > 0.0 and t_bo > t_ig
     assert g.thrust.scale == pytest.approx(ax / nom, abs=0.01)
     assert ax / nom < 1.0  # the gimbal did work: the axial share is below the motor's
+    # the replans' predicted turns reach the estimator (the axial_net read's input): a share for every tick from the
+    # fire on, each in (0, 1], below 1 where the follower turns the axis, and none past the gimbal's limit
+    assert shares and all(t >= g.t_fire for t, _sh in shares if math.isfinite(t))
+    burn_sh = np.array([sh for t, sh in shares if t_ig < t < t_bo])
+    assert np.all((burn_sh > 0.0) & (burn_sh <= 1.0))
+    assert (burn_sh < 1.0).sum() > 10
+    assert burn_sh.min() >= math.cos(v.gimbal.limit_rad) - 1e-12
     # a no-wind flight on the true state stays over the pad to within the legs' span
     apo_i = int(np.argmax(res.p_n[:, 2]))
     assert np.linalg.norm(res.p_n[apo_i, :2]) < 0.5

@@ -354,7 +354,9 @@ def test_the_gimbal_loss_leans_the_thrust_so_that_its_moment_turns_the_axis():
     CG) while the gimbal is inside its limit, and ``α`` cut to the gimbal's authority at it. Checked tick by tick
     against an independent follower run on the same commands and the mass properties (a wrong sign of the lean, or
     the lean along the turn, fails it). The return costs vertical thrust (the thrust leans outward while the turn
-    toward upright starts), and without ``gimbal_loss`` the prediction is the bare axis until the follower settles."""
+    toward upright starts), and without ``gimbal_loss`` the prediction is the bare axis until the follower settles.
+    The steps' axial shares the realiser keeps (``last_shares``, what the ``axial_net`` thrust read divides out) are
+    the predicted thrust's component along the follower's axis, and 1 for the bare axis."""
     from vtvl_guidance.trajectory import AxisFollower, BurnPlan
 
     from vtvl_common.vehicle.massprops import mass_properties
@@ -369,7 +371,10 @@ def test_the_gimbal_loss_leans_the_thrust_so_that_its_moment_turns_the_axis():
     auth = m.turn_authority_law(0.0, 1.0, 2.0)
     r = ConingRealiser(2.0)
     bare = r.predict_swing(up, t0, dt, tn, ax, 0.0, AxisFollower(ax, [0.0, 0.0, 0.0]), auth)
+    t_sh, bare_shares = r.last_shares
+    assert t_sh == t0 and len(bare_shares) == nt and np.all(bare_shares == 1.0)  # nothing deflects the bare axis
     lean = r.predict_swing(up, t0, dt, tn, ax, 0.0, AxisFollower(ax, [0.0, 0.0, 0.0]), auth, gimbal_loss=True)
+    shares = r.last_shares[1]
     ref = AxisFollower(ax, [0.0, 0.0, 0.0])
     sin_max = math.sin(m.vehicle.gimbal.limit_rad)
     saturated = inside = 0
@@ -382,6 +387,7 @@ def test_the_gimbal_loss_leans_the_thrust_so_that_its_moment_turns_the_axis():
         assert bare[k] / dt + up.a_n[k] == pytest.approx(A[k] * bare_axis, abs=1e-9)  # the bare axis
         d = (lean[k] / dt + up.a_n[k]) / A[k]  # the predicted thrust direction
         assert np.linalg.norm(d) == pytest.approx(1.0, abs=1e-9)
+        assert shares[k] == pytest.approx(float(np.dot(d, rk)), abs=1e-9)  # the step's axial share, cos δ
         _mass, cg, it, _ia = mass_properties(m.ascent_impulse_ns, float(m.landing_impulse(tau)), m._mp)
         thrust, arm = float(m.landing_thrust(tau)), cg - m.vehicle.gimbal.pivot_from_tail_m
         moment = -arm * thrust * np.cross(rk, d) / it
@@ -497,3 +503,21 @@ def test_the_thrust_margin_takes_the_early_burn_weaker_and_leaves_the_rest_of_th
     # real, stronger motor gives there is a reserve the later plans find as height and speed in hand
     assert np.all(np.linalg.norm(marg.a_n[early], axis=1) <= (1.0 - eps) * base.a_max[early] * (1.0 + 1e-6))
     assert np.linalg.norm(base.a_n[early], axis=1).max() > (1.0 - eps) * base.a_max[early].max()  # it would use it
+
+
+def test_the_upright_gain_scales_the_motor_over_the_upright_end_only():
+    """``upright_gain`` (the estimator's magnitude read over its axial read, ``trajectory.upright_read``): the plan's
+    thrust bound over the upright end is that much larger, and the rest of the burn's is the one of ``scale``. A
+    gain outside (0.5, 2) is refused by name."""
+    m = _model(aero=False)
+    cfg = TrajectoryConfig()
+    args = (0.0, 0.0, [0.0, 0.0, 33.0], [0.0, 0.0, -19.0], [0.0, 0.0, 1.0])
+    base = LandingOptimizer(m, cfg).solve(*args, scale=0.98)
+    up = LandingOptimizer(m, cfg).solve(*args, scale=0.98, upright_gain=1.02)
+    assert base.ok and up.ok
+    upright = base.t_s[1:] > base.t_s[-1] - cfg.upright_s - 1e-9
+    assert upright.sum() >= 2 and (~upright).sum() >= 2
+    np.testing.assert_allclose(up.a_max[upright], 1.02 * base.a_max[upright], rtol=1e-12)
+    np.testing.assert_allclose(up.a_max[~upright], base.a_max[~upright], rtol=1e-12)
+    with pytest.raises(ValueError, match="upright_gain"):
+        LandingOptimizer(m, cfg).solve(*args, upright_gain=3.0)

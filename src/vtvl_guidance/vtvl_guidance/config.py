@@ -150,8 +150,16 @@ class TrajectorySection:
     thrust_read: str = spec(
         "axial",
         "",
-        doc="what the thrust estimator reads from the accelerometer: the thrust along the body axis (T cos δ) or its"
-        " magnitude (T)",
+        doc="what the thrust estimator reads from the accelerometer: the thrust along the body axis (T cos δ), its"
+        " magnitude (T), or the axial read with the turns the plans predict divided out (axial_net: the follower's"
+        " deflection counted once, in the plans)",
+        choices=("axial", "magnitude", "axial_net"),
+    )
+    upright_read: str = spec(
+        "axial",
+        "",
+        doc="the motor the plans take over the upright end of the burn (upright_s): the thrust_read's, or its magnitude"
+        " read (magnitude: upright, the gimbal has no turn to make, so the whole thrust is along the axis)",
         choices=("axial", "magnitude"),
     )
     slew_natural_frequency_rad_s: float = spec(

@@ -88,6 +88,9 @@ class GuidanceOutput:
     info: dict[str, float | str] = field(default_factory=dict)
 
 
+THRUST_READS = ("axial", "magnitude", "axial_net")
+
+
 class ThrustEstimator:
     """A motor's delivered thrust from the accelerometer (module docstring): the landing motor's, or with
     ``motor="ascent"`` the ascent motor's (the landing motor full; the onset then has to exceed the vehicle's weight,
@@ -96,15 +99,19 @@ class ThrustEstimator:
     ``T_meas = m f_z - F_aero,z`` along the body axis (``f`` the specific force, the model's aero force removed);
     the ignition instant is the first sample above ``onset_n`` minus the time the nominal curve takes to reach it,
     and the scale is the ratio of the measured to the nominal impulse since then (once 2 N s have accrued).
+
+    The reads (``read``): ``axial`` counts the thrust along the body axis, so whatever the gimbal turned off the axis
+    reads as a weaker motor; ``magnitude`` reads ``|m f - F_aero|``, the motor itself; ``axial_net`` is the axial read
+    with the turns the plans predict divided out: each tick's nominal impulse is weighted by the axial share
+    ``cos δ`` the last plan's follower predicted for that tick (``share`` in :meth:`update`), so the scale is the
+    motor times what the loop lost beyond the predicted turns (plans that model those turns then count them once).
     """
 
     def __init__(self, model: GuidanceModel, onset_n: float = 3.0, motor: str = "landing", read: str = "axial"):
         if motor not in ("landing", "ascent"):
             raise ValueError(f"ThrustEstimator: motor must be 'landing' or 'ascent', not {motor!r}")
-        if read not in ("axial", "magnitude"):
-            raise ValueError(f"ThrustEstimator: read must be 'axial' or 'magnitude', not {read!r}")
-        # "axial": the thrust along the body axis, T cos δ (what plans that fly the thrust along the axis can count
-        # on); "magnitude": |m f - F_aero|, T itself (for plans that model the gimbal's deflection themselves)
+        if read not in THRUST_READS:
+            raise ValueError(f"ThrustEstimator: read must be one of {THRUST_READS}, not {read!r}")
         self.read = read
         self.model = model
         self.onset_n = onset_n
@@ -116,8 +123,11 @@ class ThrustEstimator:
         self.t_ignition: float | None = None
         self.detected = False
         self.scale = 1.0
+        self.scale_magnitude = 1.0  # the magnitude read, kept whatever ``read`` is (when the attitude is given)
+        self._i_mag = 0.0
         self._i_meas = 0.0
         self._i_nom = 0.0
+        self._i_nom_share = 0.0  # the nominal impulse times the predicted axial share (the axial_net read)
         self._t_last: float | None = None
         self._prev: tuple[float, float] | None = None
         self._t_cross = 0.0
@@ -165,10 +175,14 @@ class ThrustEstimator:
         z_m: float,
         feet_height_m: float = math.inf,
         q_nb: np.ndarray | None = None,
+        share: float = 1.0,
     ) -> None:
         """Feed the tick's accelerometer samples ``(t_s, f_b)``. Within 0.1 m of the ground the estimate is frozen
         (the legs' reaction would read as thrust). The magnitude read needs the attitude ``q_nb`` (the specific force
-        is rotated to n, where the model's aero force is)."""
+        is rotated to n, where the model's aero force is); ``share`` is the axial share the plans predicted for these
+        samples (the ``axial_net`` read; the other reads ignore it)."""
+        if not 0.0 < share <= 1.0:
+            raise ValueError(f"ThrustEstimator: the predicted axial share must be in (0, 1], not {share!r}")
         if self.read == "magnitude" and q_nb is None and samples:
             raise ValueError("ThrustEstimator: the magnitude read needs the attitude q_nb")
         if self.t_fire is None or feet_height_m < 0.1:
@@ -180,8 +194,11 @@ class ThrustEstimator:
             tau = t - (self.t_ignition or t)
             m, cg = self._mass_cg(tau)
             fa = m_.aero_force_n(v_n, axis_n, z_m, cg)
+            t_mag = math.nan
+            if q_nb is not None:
+                t_mag = float(np.linalg.norm(m * rotate(q_nb, np.asarray(f, dtype=float)) - fa))
             if self.read == "magnitude":
-                t_meas = float(np.linalg.norm(m * rotate(q_nb, np.asarray(f, dtype=float)) - fa))
+                t_meas = t_mag
             else:
                 t_meas = m * float(f[2]) - float(np.dot(fa, axis_n))
             if not self.detected:
@@ -203,9 +220,15 @@ class ThrustEstimator:
             if tau > self.burn_s - 0.15:  # the tail-off: thrust small, the aero dominates the error
                 continue
             self._i_meas += t_meas * dt
-            self._i_nom += self._nominal_thrust(tau) * dt
+            self._i_mag += t_mag * dt
+            f_nom = self._nominal_thrust(tau) * dt
+            self._i_nom += f_nom
+            self._i_nom_share += f_nom * share
             if self._i_nom > 2.0:
-                self.scale = float(np.clip(self._i_meas / self._i_nom, 0.7, 1.3))
+                den = self._i_nom_share if self.read == "axial_net" else self._i_nom
+                self.scale = float(np.clip(self._i_meas / den, 0.7, 1.3))
+                if math.isfinite(self._i_mag):
+                    self.scale_magnitude = float(np.clip(self._i_mag / self._i_nom, 0.7, 1.3))
                 # a weaker motor reaches the onset threshold later after its ignition
                 self.t_ignition = self._t_cross - self._onset_time(self.scale)
 
@@ -238,6 +261,7 @@ class Guidance:
         self.disturbance_n = np.zeros(3)  # vertical acceleration the plans miss (measured during the burn)
         self._k = 0
         self._righted = False  # the axis has come onto the commanded direction since the landing ignition
+        self._share_next = 1.0  # the axial share the last replan predicted for the coming tick (axial_net read)
         self.plan_log: list[dict[str, float]] = []
         self.fire_log: list[dict[str, float]] = []
         self._ignition_table = None
@@ -315,6 +339,13 @@ class Guidance:
             p, v = coast(self.model, nav.p_n, nav.v_n, axis, t_ig - t_now)
         plan = self.opt.solve(t_ig, t_ig, p, v, axis, scale=scale, pad_xy=self._pad(), swing=swing)
         return plan.cost
+
+    def _upright_gain(self) -> float:
+        """The upright end's motor over the rest of the burn's, as the plans take it (``trajectory.upright_read``)."""
+        th = self.thrust
+        if self.cfg.trajectory.upright_read != "magnitude" or not th.ready or th.read == "magnitude":
+            return 1.0
+        return float(np.clip(th.scale_magnitude / th.scale, 0.9, 1.1))
 
     def _follower(self, nav: NavEstimate, axis: np.ndarray) -> AxisFollower:
         c = self.cfg.trajectory
@@ -437,9 +468,10 @@ class Guidance:
         tilt = math.acos(float(np.clip(axis[2], -1.0, 1.0)))
         feet = self.model.feet_height(float(nav.p_n[2]), tilt, cg) if valid else math.inf
         if self.fired:
-            self.thrust.update(imu, nav.v_n, axis, float(nav.p_n[2]), feet, q)
+            self.thrust.update(imu, nav.v_n, axis, float(nav.p_n[2]), feet, q, self._share_next)
             t_ig = self.thrust.t_ignition
             self.phases.t_burnout_s = (t_ig if t_ig is not None else math.inf) + self.model.landing_burn_s
+        self._share_next = 1.0
         phase = self.phases.step(t, [f for _t, f in imu], np.asarray(nav.v_n, float), valid, feet)
         info: dict[str, float | str] = {"feet_height_m": feet}
         fire, offset = False, 0.0
@@ -523,6 +555,7 @@ class Guidance:
                     lag=lag,
                     margin=tc.thrust_margin,
                     margin_s=tc.thrust_margin_s,
+                    upright_gain=self._upright_gain(),
                 )
                 self.plan_log.append(
                     {
@@ -536,6 +569,9 @@ class Guidance:
                         "status": new.status,
                     }
                 )
+                t0_sh, shares = self.realiser.last_shares
+                if swing is not None and len(shares) and abs(t0_sh - t) < 1e-9:
+                    self._share_next = float(shares[0])  # the coming tick's, as the follower predicts it
                 if new.ok or self.plan is None:
                     self.plan = new  # a failed solve keeps flying the last good plan
                 else:

@@ -370,6 +370,7 @@ class LandingOptimizer:
         lag: bool = False,
         margin: float = 0.0,
         margin_s: float = math.inf,
+        upright_gain: float = 1.0,
     ) -> BurnPlan:
         """Plan the rest of the burn from the state ``(p0, v0)`` at ``t_now_s`` (``t_now_s >= t_ignition_s``; for a
         start before ignition, coast to it first with :func:`coast`).
@@ -381,7 +382,10 @@ class LandingOptimizer:
         already carries the axis); the plan's ``c_n`` are then the commands, its ``a_n`` what they realise.
         ``margin``: the intervals of the first ``margin_s`` after ignition (and before the upright end) take the
         motor this much weaker: a reserve of vertical thrust that the realisation's over-shedding there (a tumbling
-        ignition, the first cone overshooting its command) can spend, and the later plans shed if it is not spent."""
+        ignition, the first cone overshooting its command) can spend, and the later plans shed if it is not spent.
+        ``upright_gain``: the upright end's intervals take the motor this much stronger than ``scale`` (the thrust
+        estimator's magnitude read over its axial read: upright, the gimbal has no turn to make and the whole thrust
+        is along the axis)."""
         import cvxpy as cp
 
         m_ = self.model
@@ -406,6 +410,10 @@ class LandingOptimizer:
         if margin > 0.0:  # the first margin_s of the burn (``margin``: the motor's share taken away there)
             early = 0.5 * (tau[1:] + tau[:-1]) < margin_s
             A = np.where(early & ~upright, A * (1.0 - margin), A)
+        if upright_gain != 1.0:
+            if not 0.5 < upright_gain < 2.0:
+                raise ValueError(f"LandingOptimizer.solve: upright_gain {upright_gain!r} is outside (0.5, 2)")
+            A = np.where(upright, A * upright_gain, A)
         # upright: within a small cone about the vertical (the legs take a few degrees at contact), which leaves the
         # last part of the burn the authority to null the horizontal velocity the return to upright leaves behind
         zmin = np.where(upright, A * math.cos(c.upright_tilt_rad), A * math.cos(c.max_tilt_rad))
@@ -717,11 +725,13 @@ def _predict_swing(
     constant,
     gimbal_loss,
     nout,
+    shares,
 ):
     """The loop of :meth:`ConingRealiser.predict_swing`, compiled. ``fol`` is the follower's state (its entry 6
     < 0: none); ``mode`` 0 bounds its angular acceleration by ``constant``, 1 by ``factor`` times
     :func:`turn_authority_at`. With ``gimbal_loss`` (mode 1) the follower runs to the end (it is not dropped once
-    settled) and the thrust is turned off the axis by the deflection that drives its angular acceleration."""
+    settled) and the thrust is turned off the axis by the deflection that drives its angular acceleration;
+    ``shares[i]`` gets step i's axial share ``cos δ`` (1 where nothing deflects it)."""
     out = np.zeros((nout, 3))
     following = fol[6] >= 0.0
     have_prev = False
@@ -766,6 +776,7 @@ def _predict_swing(
                 if ga > 1e-9:
                     sd = gimbal_sin * min(ga / full, 1.0)
                     cd = math.sqrt(max(1.0 - sd * sd, 0.0))
+                    shares[i] = cd
                     # alpha x r / |alpha| (alpha is across r, so the product is a unit vector)
                     ex = (gy * rz - gz * ry) / ga
                     ey = (gz * rx - gx * rz) / ga
@@ -804,6 +815,7 @@ class ConingRealiser:
         self.lead_s = float(lead_s)
         self.tilt_rate = float(tilt_rate_rad_s)
         self._st = np.zeros(6)
+        self.last_shares: tuple[float, np.ndarray] = (math.nan, np.ones(0))
 
     @property
     def active(self) -> bool:
@@ -847,7 +859,9 @@ class ConingRealiser:
         ``gimbal_loss`` (with a follower and the motor's ``authority``): the follower runs to the end of ``tn``
         rather than until it settles, and the thrust leans off the axis by the deflection that drives the follower's
         angular acceleration (``sin δ = |α| I / (T l)``, at most the gimbal's limit): a turn, a return to upright
-        above all, costs ``T (1 - cos δ)`` of the axial thrust and leans the rest against the turn."""
+        above all, costs ``T (1 - cos δ)`` of the axial thrust and leans the rest against the turn. The steps' axial
+        shares ``cos δ`` (1 where nothing deflects the thrust) are kept as ``last_shares = (t0_s, shares)``, the
+        step from ``t0_s`` first: what the thrust estimator's ``axial_net`` read divides out."""
         nout = len(tn) - 1
         steps = max(0, math.ceil((tn[-1] - 1e-9 - t0_s) / dt_s))
         if steps == 0:
@@ -866,6 +880,8 @@ class ConingRealiser:
             fol, kp, kd = np.full(10, -1.0), 0.0, 0.0
             args = TurnAuthority().kernel_args()
         ax_n = np.asarray(axis_n, dtype=float)
+        shares = np.ones(steps)
+        self.last_shares = (float(t0_s), shares)
         return _predict_swing(
             st,
             self.rate,
@@ -887,6 +903,7 @@ class ConingRealiser:
             *args,
             bool(gimbal_loss),
             nout,
+            shares,
         )
 
     def direction(
