@@ -163,6 +163,36 @@ def test_the_net_axial_read_divides_out_the_predicted_turns_and_keeps_the_rest()
 
 
 @pytest.mark.slow
+def test_the_replans_slew_model_takes_the_return_settings_once_the_axis_is_righted():
+    """Before the axis has come onto the command after ignition the replans' follower is the righting's
+    (``slew_*``), after it the cone's and its returns' (``return_*``): loop gains and authority both; by default the
+    two are the same."""
+    from vtvl_guidance.mission import Guidance, NavEstimate
+
+    model = GuidanceModel.from_config(_vehicle(), CONFIG_DIR)
+    nav = NavEstimate(9.0, np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), np.array([0.3, -0.2, 0.0]))
+    axis = np.array([0.0, 0.0, 1.0])
+    cfg = GuidanceConfig()
+    cfg = replace(
+        cfg,
+        trajectory=replace(
+            cfg.trajectory, return_natural_frequency_rad_s=30.0, return_damping=0.6, return_authority_factor=0.8
+        ),
+    )
+    for c, righted, (wn, zeta, factor) in (
+        (cfg, False, (11.0, 1.0, 2.0)),
+        (cfg, True, (30.0, 0.6, 0.8)),
+        (GuidanceConfig(), True, (11.0, 1.0, 2.0)),
+    ):
+        g = Guidance(model, c)
+        g._righted = righted
+        fol, auth = g._burn_slew(nav, axis, 7.6)
+        assert (fol.kp, fol.kd) == pytest.approx((wn * wn, 2.0 * zeta * wn))
+        assert auth.factor == factor and auth.t_ignition_s == 7.6
+        assert np.allclose(fol.w, [0.3, -0.2, 0.0])  # the estimate's rate (identity attitude), across the axis
+        assert auth(7.6 + 1.0) == pytest.approx(factor * model.turn_authority(1.0, 1.0))
+
+
 def test_a_guided_flight_in_process_fires_once_and_follows_the_phases():
     """The whole mission with the true state (the in-process runner, as run_sil --guidance trajectory --nav truth):
     the ascent stays over the pad, guidance fires the landing motor exactly once while descending, the phases come in

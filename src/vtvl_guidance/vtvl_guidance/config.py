@@ -174,6 +174,18 @@ class TrajectorySection:
         "the slew model's angular acceleration bound over the gimbal's alone (the tail-first fall's weathervane moment"
         " helps the gimbal right the axis; 2 matches the closed loop's righting after a rocking ignition)",
     )
+    return_natural_frequency_rad_s: float = spec(
+        11.0,
+        "rad/s",
+        0.5,
+        100.0,
+        "the slew model once the axis has been righted after ignition (the cone and its returns to upright, which the"
+        " gimbal's loss is predicted over): natural frequency (scripts/slew_calibration.py fits it)",
+    )
+    return_damping: float = spec(1.0, "-", 0.05, 5.0, "the slew model once righted: damping ratio")
+    return_authority_factor: float = spec(
+        2.0, "-", 0.1, 10.0, "the slew model once righted: angular acceleration bound over the gimbal's alone"
+    )
     thrust_margin: float = spec(
         0.0,
         "-",

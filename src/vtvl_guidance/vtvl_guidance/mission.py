@@ -28,7 +28,7 @@ import numpy as np
 from vtvl_common.quaternion import mul, rotate, rotate_inv, shortest_arc
 
 from .config import GuidanceConfig
-from .model import G, GuidanceModel
+from .model import G, GuidanceModel, TurnAuthority
 from .phases import PhaseMachine
 from .trajectory import AxisFollower, BurnPlan, ConingRealiser, LandingOptimizer, coast, coast_tumble
 
@@ -347,9 +347,16 @@ class Guidance:
             return 1.0
         return float(np.clip(th.scale_magnitude / th.scale, 0.9, 1.1))
 
-    def _follower(self, nav: NavEstimate, axis: np.ndarray) -> AxisFollower:
+    def _burn_slew(self, nav: NavEstimate, axis: np.ndarray, t_ig: float) -> tuple[AxisFollower, TurnAuthority]:
+        """The replans' slew model from the estimate, and its authority: the righting's loop after ignition, or once
+        the axis has been righted the cone's and its returns' (``trajectory.return_*``)."""
         c = self.cfg.trajectory
-        return AxisFollower(axis, rotate(nav.q_nb, nav.omega_b), c.slew_natural_frequency_rad_s, c.slew_damping)
+        if self._righted:
+            wn, zeta, factor = c.return_natural_frequency_rad_s, c.return_damping, c.return_authority_factor
+        else:
+            wn, zeta, factor = c.slew_natural_frequency_rad_s, c.slew_damping, c.slew_authority_factor
+        fol = AxisFollower(axis, rotate(nav.q_nb, nav.omega_b), wn, zeta)
+        return fol, self.model.turn_authority_law(t_ig, self.thrust.scale, factor)
 
     def _upright_swing(self, t0: float, fol: AxisFollower, scale: float, t_ig: float):
         """The swing of a burn whose plan is not known yet: the loop turning the axis upright from ``fol``."""
@@ -520,10 +527,9 @@ class Guidance:
                 # the slew model covers the righting after ignition; once the axis has come onto the command, the
                 # loop tracks the cone as the swing prediction already assumes
                 # (with the gimbal's loss the follower runs through the burn: the returns to upright are in it)
-                fol = self._follower(nav, axis) if tc.slew_model and (self._gimbal_loss or not self._righted) else None
-                auth = None
-                if fol is not None:
-                    auth = self.model.turn_authority_law(t_ig, self.thrust.scale, tc.slew_authority_factor)
+                fol = auth = None
+                if tc.slew_model and (self._gimbal_loss or not self._righted):
+                    fol, auth = self._burn_slew(nav, axis, t_ig)
 
                 # with the loop's lag in the plans, their commands are flown as they come (no lead)
                 lag = tc.lag_s > 0.0 and fol is None

@@ -43,6 +43,7 @@ __all__ = [
     "MissionSpec",
     "dispersed_overrides",
     "run_one",
+    "mission_loop",
     "run_mission_campaign",
     "summarize",
     "surplus_1d",
@@ -162,14 +163,15 @@ def repro_command(spec: MissionSpec, overrides: dict[str, Any]) -> str:
     return " ".join(parts)
 
 
-def run_one(spec: MissionSpec) -> dict[str, Any]:
-    """Fly one dispersed mission; its landing figures, the dispersions drawn and the guidance's timing."""
-    from vtvl_bringup.campaign.runner import ClosedLoop, run_in_process
+def mission_loop(spec: MissionSpec, dispersed: bool = True):
+    """``(closed_loop, plant_vehicle, dispersions)`` of one run: guidance, nav and control on the nominal vehicle,
+    the plant on the dispersed one (``dispersed`` False: the nominal vehicle, no dispersions)."""
+    from vtvl_bringup.campaign.runner import ClosedLoop
     from vtvl_bringup.launch.nav_tuning import nav_config
 
     flat = _nominal(spec)
     nominal_v = from_flat(VehicleConfig, flat, source="mission nominal")
-    disp = dispersed_overrides(spec, flat)
+    disp = dispersed_overrides(spec, flat) if dispersed else {}
     plant_v = from_flat(VehicleConfig, {**flat, **disp}, source="mission dispersed")
     cl = ClosedLoop(
         nominal_v,
@@ -181,6 +183,14 @@ def run_one(spec: MissionSpec) -> dict[str, Any]:
         guidance_overrides=spec.guidance_overrides,
         control_overrides=spec.control_overrides,
     )
+    return cl, plant_v, disp
+
+
+def run_one(spec: MissionSpec) -> dict[str, Any]:
+    """Fly one dispersed mission; its landing figures, the dispersions drawn and the guidance's timing."""
+    from vtvl_bringup.campaign.runner import run_in_process
+
+    cl, plant_v, disp = mission_loop(spec)
     res = run_in_process(plant_v, spec.seed, cl, config_dir=paths.config_dir())
     s = res.summary
     end = next((e["values"] for e in s["events"] if e["name"] == vd.END_EVENT), {})
