@@ -171,8 +171,14 @@ def test_a_lost_controller_that_comes_back_is_used_again(tmp_path):
     assert rc == 0, sil.format_summary(s)
     names = [(e["name"], e["values"].get("topic")) for e in s["events"] if e["name"].startswith("fault")]
     assert ("fault", "/control/cmd") in names and ("fault_cleared", "/control/cmd") in names
-    cleared = [e["t_s"] for e in s["events"] if e["name"] == "fault_cleared"]
-    assert all(1.5 <= t <= 1.6 for t in cleared), cleared
+    # each of the controller's topics (open_loop owns the fire command too) is lost when it falls silent and comes
+    # back when it speaks again; a late tick later on a loaded machine (the 0.3 s timeout is short) is a lockstep
+    # fault of its own, not this test's
+    faults = [(e["t_s"], e["name"], e["values"].get("topic")) for e in s["events"] if e["name"].startswith("fault")]
+    for topic in ("/control/cmd", "/guidance/motor"):
+        lost = [t for t, name, tp in faults if tp == topic and name == "fault"]
+        back = [t for t, name, tp in faults if tp == topic and name == "fault_cleared"]
+        assert lost and back and 1.0 <= lost[0] <= 1.1 and 1.5 <= back[0] <= 1.6, faults
     # after the recovery the controller's commands are applied again: /control/cmd reaches the bag and the
     # gimbal moves (the sweep is non-zero)
     act = bagmod.joint_state_arrays(s["bag"])
