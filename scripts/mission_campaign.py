@@ -7,10 +7,14 @@ loop, in process (vtvl_bringup.campaign.mission, docs/guidance.md).
     scripts/mission_campaign.py --runs 20 --sweep-runs 20 --out results/sweep     # + success against motor scatter
     scripts/mission_campaign.py --set airframe.dry_mass_kg=0.9 --runs 50          # a vehicle trade point
     scripts/mission_campaign.py --control-set lqr.gimbal_scale=0.5 --runs 50      # a control law's settings
+    scripts/mission_campaign.py --guidance-set trajectory.aim_height_m=0.02 --compare results/mission --out results/aim
+                                                              # paired: the seeds gained and lost against a reference
 
 Writes summary.json (runs, landed, success_rate, contact speed p50/p95, contact tilt p95, miss p50/p95,
 touchdown_before_burnout, verdict counts, guidance solve times, and the sweep), runs.json, failures.md (each
-failure with its dispersions and the run_sil.py command that reproduces it) and the plots into --out.
+failure with its dispersions and the run_sil.py command that reproduces it; landed by the 1-D surplus and by the
+landing motor's drawn impulse, with the window of motors that landed), the plots, and with --compare comparison.md,
+into --out.
 """
 
 from __future__ import annotations
@@ -49,9 +53,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
     ap.add_argument("--scheduler", help="Dask scheduler address, or 'local' for a local cluster")
     ap.add_argument("--out", type=Path, default=Path("results/mission"), help="output folder")
+    ap.add_argument(
+        "--compare",
+        type=Path,
+        metavar="DIR",
+        help="a reference campaign's --out folder: the seeds gained and lost against it (comparison.md)",
+    )
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     a = ap.parse_args(argv)
+    reference = None
+    if a.compare is not None:
+        try:
+            reference = mission.load_runs(a.compare)  # before any flight: a wrong folder fails at once
+        except ValueError as exc:
+            print(f"mission_campaign: --compare: {exc}", file=sys.stderr)
+            return 2
     disp = mission.MissionDispersions(impulse_sigma=a.impulse_sigma, wind_max_m_s=a.wind_max)
     try:
         res = mission.run_mission_campaign(
@@ -79,6 +96,18 @@ def main(argv: list[str] | None = None) -> int:
     keys += ("miss_p50_m", "miss_p95_m", "touchdown_before_burnout", "verdicts", "solve_ms_p50", "solve_ms_p99")
     for k in keys:
         print(f"{k}: {s[k]}")
+    if reference is not None:
+        try:
+            cmp = mission.compare_runs(reference, res["runs"])
+        except ValueError as exc:
+            print(f"mission_campaign: --compare {a.compare}: {exc}", file=sys.stderr)
+            return 2
+        files["comparison"] = Path(a.out) / "comparison.md"
+        files["comparison"].write_text(mission.comparison_markdown(cmp, str(a.compare)))
+        print(
+            f"against {a.compare}: {cmp['landed']} landed against {cmp['landed_reference']} on {cmp['seeds']} seeds; "
+            f"gained {[x['seed'] for x in cmp['gained']]}, lost {[x['seed'] for x in cmp['lost']]}"
+        )
     print(f"written: {', '.join(str(p) for p in files.values())}")
     return 0
 

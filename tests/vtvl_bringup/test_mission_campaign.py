@@ -180,3 +180,71 @@ def test_a_bad_setting_fails_before_any_flight_and_names_its_key(kw, key):
         exc.value.reason,
         str(exc.value),
     )
+
+
+def _run(seed: int, verdict: str, motor: float) -> dict:
+    return {"seed": seed, "verdict": verdict, "dispersions": {"landing_motor.thrust_scale": motor}}
+
+
+def test_runs_are_binned_by_their_landing_motor_and_the_window_is_the_motors_that_landed():
+    sigma = 0.02
+    runs = [
+        _run(0, "crashed", 0.94),  # -3σ: weaker than any that landed
+        _run(1, "landed", 0.975),  # -1.25σ: the window's weak edge
+        _run(2, "relifted", 0.995),  # inside the window: a precision failure
+        _run(3, "landed", 1.002),
+        _run(4, "landed", 1.03),  # +1.5σ (in [1.5, 2)): the strong edge
+        _run(5, "hard", 1.05),  # +2.5σ: stronger than any that landed
+        {"seed": 6, "verdict": "landed", "dispersions": {}},  # no motor drawn: not counted
+    ]
+    bm = M.by_landing_motor(runs, sigma)
+    assert sum(b["runs"] for b in bm["bins"]) == 6
+    at = {(b["lo_sigma"], b["hi_sigma"]): b for b in bm["bins"]}
+    assert at[(-math.inf, -2.0)]["verdicts"]["crashed"] == 1
+    assert at[(-1.5, -1.0)]["landed"] == 1
+    assert at[(-0.5, 0.5)]["runs"] == 2 and at[(-0.5, 0.5)]["landed"] == 1
+    assert at[(2.0, math.inf)]["verdicts"]["hard"] == 1
+    w = bm["window"]
+    assert w["weakest_landed"] == pytest.approx(-0.025) and w["strongest_landed"] == pytest.approx(0.03)
+    assert (w["runs_inside"], w["failed_inside"]) == (4, [2])
+    assert (w["failed_weaker"], w["failed_stronger"]) == ([0], [5])
+    assert M.by_landing_motor([_run(0, "crashed", 1.0)], sigma)["window"] is None  # nothing landed: no window
+
+
+def test_a_paired_comparison_counts_the_seeds_gained_and_lost():
+    ref = [_run(0, "landed", 1.0), _run(1, "hard", 1.0), _run(2, "landed", 1.0), _run(3, "crashed", 1.0)]
+    new = [_run(0, "landed", 1.0), _run(1, "landed", 1.0), _run(2, "relifted", 1.0), _run(3, "hard", 1.0)]
+    new.append(_run(9, "landed", 1.0))  # a seed the reference did not fly: not compared
+    cmp = M.compare_runs(ref, new)
+    assert cmp["seeds"] == 4 and (cmp["landed_reference"], cmp["landed"]) == (2, 2)
+    assert cmp["gained"] == [{"seed": 1, "was": "hard"}] and cmp["lost"] == [{"seed": 2, "now": "relifted"}]
+    assert cmp["transitions"] == {"crashed -> hard": 1, "hard -> landed": 1, "landed -> relifted": 1}
+    md = M.comparison_markdown(cmp, "ref")
+    assert "**2** landed against 2 (1 gained, 1 lost)" in md and "1 (hard)" in md and "2 (relifted)" in md
+    with pytest.raises(ValueError, match="share no seed"):
+        M.compare_runs(ref, [_run(7, "landed", 1.0)])
+
+
+def test_a_reference_that_is_not_a_campaign_is_refused_by_name(tmp_path, capsys):
+    """--compare reads DIR/runs.json before any flight: a missing or foreign file is an error naming it, exit 2."""
+    import importlib.util
+    from pathlib import Path
+
+    with pytest.raises(ValueError, match="no such file"):
+        M.load_runs(tmp_path)
+    (tmp_path / "runs.json").write_text("{not json")
+    with pytest.raises(ValueError, match="not JSON"):
+        M.load_runs(tmp_path)
+    (tmp_path / "runs.json").write_text(json.dumps({"runs": [{"seed": 0}]}))
+    with pytest.raises(ValueError, match="not a campaign's runs"):
+        M.load_runs(tmp_path)
+    (tmp_path / "runs.json").write_text(json.dumps({"runs": [_run(0, "landed", 1.0)]}))
+    assert M.load_runs(tmp_path)[0]["seed"] == 0
+
+    script = Path(__file__).resolve().parents[2] / "scripts" / "mission_campaign.py"
+    spec = importlib.util.spec_from_file_location("mission_campaign_cli", script)
+    cli = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cli)
+    missing = tmp_path / "nowhere"
+    assert cli.main(["--runs", "1", "--compare", str(missing), "--out", str(tmp_path / "out")]) == 2
+    assert "runs.json" in capsys.readouterr().err and not (tmp_path / "out").exists()

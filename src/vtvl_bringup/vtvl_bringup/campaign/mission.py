@@ -49,6 +49,10 @@ __all__ = [
     "surplus_1d",
     "SURPLUS_BINS_M_S",
     "by_surplus",
+    "by_landing_motor",
+    "compare_runs",
+    "comparison_markdown",
+    "load_runs",
     "write_outputs",
     "SCATTER_SWEEP",
 ]
@@ -346,6 +350,104 @@ def by_surplus(runs: list[dict[str, Any]], edges: Sequence[float] = SURPLUS_BINS
     return rows
 
 
+def by_landing_motor(runs: list[dict[str, Any]], sigma: float) -> dict[str, Any]:
+    """Runs and verdicts per bin of the landing motor's drawn impulse, in σ of the scatter (edges at ±0.5, ±1, ±1.5,
+    ±2σ), and the *window*: the weakest and the strongest motor that landed, and how many runs failed inside it
+    (their loss is precision, not the motor: outside it the burn has no Δv left, or more than it can shed)."""
+    key = "landing_motor.thrust_scale"
+    dev = [(r, float(r["dispersions"][key]) - 1.0) for r in runs if key in r.get("dispersions", {})]
+    edges = (-2.0, -1.5, -1.0, -0.5, 0.5, 1.0, 1.5, 2.0)
+    lims = [-math.inf, *edges, math.inf]
+    rows = []
+    for lo, hi in itertools.pairwise(lims):
+        sel = [r for r, d in dev if sigma > 0.0 and lo <= d / sigma < hi] if sigma > 0.0 else []
+        verdicts = {v: sum(r["verdict"] == v for r in sel) for v in vd.VERDICTS}
+        rows.append(
+            {"lo_sigma": lo, "hi_sigma": hi, "runs": len(sel), "landed": verdicts[vd.LANDED], "verdicts": verdicts}
+        )
+    ok = [d for r, d in dev if r["verdict"] == vd.LANDED]
+    window = None
+    if ok:
+        lo, hi = min(ok), max(ok)
+        inside = [(r, d) for r, d in dev if lo <= d <= hi]
+        window = {
+            "weakest_landed": lo,
+            "strongest_landed": hi,
+            "runs_inside": len(inside),
+            "failed_inside": sorted(r["seed"] for r, _d in inside if r["verdict"] != vd.LANDED),
+            "failed_weaker": sorted(r["seed"] for r, d in dev if d < lo),
+            "failed_stronger": sorted(r["seed"] for r, d in dev if d > hi),
+        }
+    return {"sigma": sigma, "bins": rows, "window": window}
+
+
+def load_runs(campaign_dir: str | Path) -> list[dict[str, Any]]:
+    """The runs of a campaign written by :func:`write_outputs` (``DIR/runs.json``); ValueError naming the file if it
+    is missing or is not a campaign's."""
+    f = Path(campaign_dir) / "runs.json"
+    if not f.is_file():
+        raise ValueError(f"{f}: no such file (a campaign's --out folder holds runs.json)")
+    try:
+        data = json.loads(f.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{f}: not JSON ({exc})") from None
+    runs = data.get("runs") if isinstance(data, dict) else None
+    if not isinstance(runs, list) or not all(isinstance(r, dict) and "seed" in r and "verdict" in r for r in runs):
+        raise ValueError(f"{f}: not a campaign's runs (expected {{'runs': [{{'seed', 'verdict', ...}}]}})")
+    return runs
+
+
+def compare_runs(reference: list[dict[str, Any]], runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """A paired comparison of two campaigns on the seeds they share (the only comparison that resolves a few runs:
+    each seed flies the same dispersions): seeds gained (landed here, not in the reference) and lost, with their
+    verdicts, and the verdict transitions. Raises ValueError if they share no seed."""
+    ref = {r["seed"]: r for r in reference}
+    new = {r["seed"]: r for r in runs}
+    common = sorted(set(ref) & set(new))
+    if not common:
+        raise ValueError("the two campaigns share no seed: a paired comparison needs the same seeds")
+    gained = [
+        {"seed": s, "was": ref[s]["verdict"]} for s in common if new[s]["verdict"] == vd.LANDED != ref[s]["verdict"]
+    ]
+    lost = [
+        {"seed": s, "now": new[s]["verdict"]} for s in common if ref[s]["verdict"] == vd.LANDED != new[s]["verdict"]
+    ]
+    moves: dict[str, int] = {}
+    for s in common:
+        a, b = ref[s]["verdict"], new[s]["verdict"]
+        if a != b:
+            moves[f"{a} -> {b}"] = moves.get(f"{a} -> {b}", 0) + 1
+    return {
+        "seeds": len(common),
+        "landed_reference": sum(ref[s]["verdict"] == vd.LANDED for s in common),
+        "landed": sum(new[s]["verdict"] == vd.LANDED for s in common),
+        "gained": gained,
+        "lost": lost,
+        "transitions": dict(sorted(moves.items())),
+    }
+
+
+def comparison_markdown(cmp: dict[str, Any], reference_name: str) -> str:
+    """:func:`compare_runs` as the ``comparison.md`` the campaign writes with ``--compare``."""
+    g = ", ".join(f"{x['seed']} ({x['was']})" for x in cmp["gained"]) or "none"
+    lo = ", ".join(f"{x['seed']} ({x['now']})" for x in cmp["lost"]) or "none"
+    lines = [
+        f"# Paired against {reference_name}",
+        "",
+        f"On the {cmp['seeds']} seeds both flew: **{cmp['landed']}** landed against {cmp['landed_reference']} "
+        f"({len(cmp['gained'])} gained, {len(cmp['lost'])} lost).",
+        "",
+        f"- gained (the reference's verdict): {g}",
+        f"- lost (the verdict now): {lo}",
+        "",
+        "| verdict moved | runs |",
+        "|---|---|",
+        *[f"| {k} | {v} |" for k, v in cmp["transitions"].items()],
+        "",
+    ]
+    return "\n".join(lines)
+
+
 def write_outputs(result: dict[str, Any], out_dir: str | Path, plots: bool = True) -> dict[str, Path]:
     """``summary.json`` (the issue's keys, plus the sweep), ``runs.json``, ``failures.md`` and plots."""
     out = Path(out_dir)
@@ -353,6 +455,10 @@ def write_outputs(result: dict[str, Any], out_dir: str | Path, plots: bool = Tru
     summ = summarize(result["runs"])
     summ["sweep"] = {sig: summarize(rs) for sig, rs in result["sweep"].items()}
     summ["by_surplus"] = by_surplus(result["runs"])
+    sigma = float(
+        result.get("config", {}).get("dispersions", {}).get("impulse_sigma", MissionDispersions().impulse_sigma)
+    )
+    summ["by_landing_motor"] = by_landing_motor(result["runs"], sigma)
     summ["config"] = result["config"]
     files = {"summary": out / "summary.json", "runs": out / "runs.json", "failures": out / "failures.md"}
     files["summary"].write_text(json.dumps(summ, indent=2))
@@ -369,21 +475,42 @@ def write_outputs(result: dict[str, Any], out_dir: str | Path, plots: bool = Tru
     def f(x: Any, fmt: str) -> str:
         return "–" if x is None else format(x, fmt)
 
+    def bin_table(head: str, rows: list[dict[str, Any]], lo: str, hi: str, fmt: str) -> list[str]:
+        out = [
+            f"| {head} | runs | landed | " + " | ".join(v for v in vd.VERDICTS if v != vd.LANDED) + " |",
+            "|---|---|---|" + "---|" * (len(vd.VERDICTS) - 1),
+        ]
+        for b in rows:
+            rng = f"{f(b[lo], fmt)} to {f(b[hi], fmt)}".replace("-inf to ", "< ").replace(" to +inf", " and up")
+            cells = " | ".join(str(b["verdicts"][v]) for v in vd.VERDICTS if v != vd.LANDED)
+            out.append(f"| {rng} | {b['runs']} | {b['landed']} | {cells} |")
+        return out
+
+    def seeds(xs: list[int]) -> str:
+        return ", ".join(map(str, xs)) or "none"
+
+    bm = summ["by_landing_motor"]
     lines = [
         "# Failed landings",
         "",
         "Landed by the 1-D Δv surplus the drawn motors and mass leave (positive: to shed; negative: a shortfall;",
         "`vtvl_bringup.campaign.mission.surplus_1d`):",
         "",
-        "| 1-D surplus, m/s | runs | landed | " + " | ".join(v for v in vd.VERDICTS if v != vd.LANDED) + " |",
-        "|---|---|---|" + "---|" * (len(vd.VERDICTS) - 1),
+        *bin_table("1-D surplus, m/s", summ["by_surplus"], "lo_m_s", "hi_m_s", "+.2f"),
+        "",
+        f"Landed by the landing motor's drawn impulse, in σ of its scatter (σ = {100.0 * bm['sigma']:.1f} %):",
+        "",
+        *bin_table("landing motor, σ", bm["bins"], "lo_sigma", "hi_sigma", "+.1f"),
     ]
-    for b in summ["by_surplus"]:
-        rng = f"{f(b['lo_m_s'], '+.2f')} to {f(b['hi_m_s'], '+.2f')}".replace("-inf to ", "< ").replace(
-            " to +inf", " and up"
-        )
-        cells = " | ".join(str(b["verdicts"][v]) for v in vd.VERDICTS if v != vd.LANDED)
-        lines.append(f"| {rng} | {b['runs']} | {b['landed']} | {cells} |")
+    w = bm["window"]
+    if w is not None:
+        lines += [
+            "",
+            f"The window: motors from {100.0 * w['weakest_landed']:+.1f} % to {100.0 * w['strongest_landed']:+.1f} % "
+            f"landed. Inside it {len(w['failed_inside'])} of {w['runs_inside']} runs failed (seeds "
+            f"{seeds(w['failed_inside'])}); weaker: {seeds(w['failed_weaker'])}; "
+            f"stronger: {seeds(w['failed_stronger'])}.",
+        ]
     lines += [
         "",
         "| seed | verdict | contact m/s | tilt ° | after burnout s | relifts | miss m | 1-D surplus m/s "
