@@ -347,3 +347,43 @@ def test_each_motor_outcome_of_the_fire_decision_saturates_at_a_failed_landing()
     assert np.all(np.diff(phi) > 0.0)
     assert _saturated(5000.0, c) < cap + 1.0
     assert _saturated(math.inf, c) > _saturated(1e6, c)
+
+
+def test_a_replan_that_predicts_a_failed_landing_tries_the_rescue_tilt():
+    """``trajectory.rescue_tilt_rad``: off by default (one solve); on, a plan whose planned touchdown exceeds
+    ``rescue_speed_m_s`` is solved again with the rescue bound, and the second plan is flown only if it lands softer;
+    a plan within the limit, or a failed rescue solve, is never replaced."""
+    from types import SimpleNamespace
+
+    from vtvl_guidance.mission import Guidance
+
+    m = GuidanceModel.from_config(_vehicle(), CONFIG_DIR)
+
+    def plans(first, second):
+        calls = []
+
+        def solve(tilt):
+            calls.append(tilt)
+            td, ok = first if tilt is None else second
+            return SimpleNamespace(ok=ok, touchdown_speed_m_s=td)
+
+        return solve, calls
+
+    off = Guidance(m, GuidanceConfig())
+    assert off.cfg.trajectory.rescue_tilt_rad == 0.0
+    solve, calls = plans((4.0, True), (1.0, True))
+    plan, rescued = off._solve_rescued(solve)
+    assert (calls, plan.touchdown_speed_m_s, rescued, off.rescues) == ([None], 4.0, False, 0)
+
+    c = GuidanceConfig()
+    on = Guidance(m, replace(c, trajectory=replace(c.trajectory, rescue_tilt_rad=math.radians(45.0))))
+    solve, calls = plans((4.0, True), (1.2, True))
+    plan, rescued = on._solve_rescued(solve)
+    assert calls == [None, pytest.approx(math.radians(45.0))]
+    assert (plan.touchdown_speed_m_s, rescued, on.rescues) == (1.2, True, 1)
+    for first, second in (((4.0, True), (4.5, True)), ((4.0, True), (1.0, False)), ((1.4, True), (0.5, True))):
+        solve, calls = plans(first, second)
+        plan, rescued = on._solve_rescued(solve)
+        assert plan.touchdown_speed_m_s == first[0] and not rescued
+        assert len(calls) == (1 if first[0] <= on.cfg.trajectory.rescue_speed_m_s else 2)
+    assert on.rescues == 1

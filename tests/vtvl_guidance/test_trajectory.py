@@ -521,3 +521,23 @@ def test_the_upright_gain_scales_the_motor_over_the_upright_end_only():
     np.testing.assert_allclose(up.a_max[~upright], base.a_max[~upright], rtol=1e-12)
     with pytest.raises(ValueError, match="upright_gain"):
         LandingOptimizer(m, cfg).solve(*args, upright_gain=3.0)
+
+
+def test_a_solve_takes_its_own_tilt_bound_and_a_larger_one_sheds_more():
+    """``max_tilt_rad`` of one solve (the rescue replan, ``trajectory.rescue_tilt_rad``): by default the config's;
+    from a surplus that 10° cannot shed, a 30° bound lands softer and its mean directions stay inside 30°, some of
+    them beyond 10°. A bound at or past 90° is refused by name."""
+    m = _model(aero=False)
+    cfg = TrajectoryConfig(max_tilt_rad=math.radians(10.0))
+    args = (0.0, 0.0, [0.0, 0.0, 29.5], [0.0, 0.0, -17.0], [0.0, 0.0, 1.0])
+    narrow = LandingOptimizer(m, cfg).solve(*args)
+    same = LandingOptimizer(m, cfg).solve(*args, max_tilt_rad=cfg.max_tilt_rad)
+    wide = LandingOptimizer(m, cfg).solve(*args, max_tilt_rad=math.radians(30.0))
+    assert narrow.ok and same.ok and wide.ok
+    assert same.cost == pytest.approx(narrow.cost, rel=1e-9)
+    assert narrow.touchdown_speed_m_s > 1.5 > wide.touchdown_speed_m_s
+    d = wide.a_n / wide.a_max[:, None]
+    assert np.all(d[:, 2] >= math.cos(math.radians(30.0)) - 1e-6)
+    assert np.any(d[:, 2] < math.cos(math.radians(10.0)) - 1e-3)
+    with pytest.raises(ValueError, match="max_tilt_rad"):
+        LandingOptimizer(m, cfg).solve(*args, max_tilt_rad=math.pi / 2)

@@ -65,6 +65,17 @@ class TrajectorySection:
 
     nodes: int = spec(20, "-", 4, 200, "node intervals over the rest of the burn")
     max_tilt_rad: float = spec(30.0 * DEG, "rad", 0.0, 1.2, "largest tilt of the thrust (coning included)")
+    rescue_tilt_rad: float = spec(
+        0.0,
+        "rad",
+        0.0,
+        1.2,
+        "a replan whose planned touchdown is faster than rescue_speed_m_s is solved again with this tilt bound, and"
+        " flown if it lands softer (a failed landing predicted within max_tilt_rad; 0 or not above max_tilt_rad: off)",
+    )
+    rescue_speed_m_s: float = spec(
+        1.5, "m/s", 0.0, 10.0, "planned touchdown speed above which a replan tries rescue_tilt_rad (the legs: 1.5 m/s)"
+    )
     max_turn_rate_rad_s: float = spec(
         2.0, "rad/s", 0.01, 20.0, "largest turn rate of the mean thrust direction (eq. 56)"
     )

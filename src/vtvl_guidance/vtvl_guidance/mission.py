@@ -263,6 +263,7 @@ class Guidance:
         self._righted = False  # the axis has come onto the commanded direction since the landing ignition
         self._share_next = 1.0  # the axial share the last replan predicted for the coming tick (axial_net read)
         self.plan_log: list[dict[str, float]] = []
+        self.rescues = 0  # replans that took the rescue tilt (trajectory.rescue_tilt_rad)
         self.fire_log: list[dict[str, float]] = []
         self._ignition_table = None
         if self.cfg.scheme == "ignition":
@@ -339,6 +340,19 @@ class Guidance:
             p, v = coast(self.model, nav.p_n, nav.v_n, axis, t_ig - t_now)
         plan = self.opt.solve(t_ig, t_ig, p, v, axis, scale=scale, pad_xy=self._pad(), swing=swing)
         return plan.cost
+
+    def _solve_rescued(self, solve) -> tuple[BurnPlan, bool]:
+        """``(plan, rescued)``: ``solve(None)`` (the tilt bound ``max_tilt_rad``), and if that plan predicts a failed
+        landing (planned touchdown above ``rescue_speed_m_s``) with ``rescue_tilt_rad`` above ``max_tilt_rad``, also
+        ``solve(rescue_tilt_rad)``, flown if it lands softer."""
+        tc = self.cfg.trajectory
+        new = solve(None)
+        if tc.rescue_tilt_rad > tc.max_tilt_rad and new.ok and new.touchdown_speed_m_s > tc.rescue_speed_m_s:
+            alt = solve(tc.rescue_tilt_rad)  # a larger tilt may still shed what the bound cannot
+            if alt.ok and alt.touchdown_speed_m_s < new.touchdown_speed_m_s:
+                self.rescues += 1
+                return alt, True
+        return new, False
 
     def _upright_gain(self) -> float:
         """The upright end's motor over the rest of the burn's, as the plans take it (``trajectory.upright_read``)."""
@@ -547,12 +561,7 @@ class Guidance:
                 p0, v0 = nav.p_n, nav.v_n
                 if t < t_ig:  # lit but not burning yet: the plan starts from the state the motor will light in
                     p0, v0 = coast(self.model, p0, v0, axis, t_ig - t)
-                new = self.opt.solve(
-                    t,
-                    t_ig,
-                    p0,
-                    v0,
-                    axis,
+                kw = dict(
                     scale=self.thrust.scale,
                     pad_xy=self._pad(),
                     warm=self.plan,
@@ -562,6 +571,9 @@ class Guidance:
                     margin=tc.thrust_margin,
                     margin_s=tc.thrust_margin_s,
                     upright_gain=self._upright_gain(),
+                )
+                new, rescued = self._solve_rescued(
+                    lambda tilt: self.opt.solve(t, t_ig, p0, v0, axis, max_tilt_rad=tilt, **kw)
                 )
                 self.plan_log.append(
                     {
@@ -573,6 +585,7 @@ class Guidance:
                         "scale": self.thrust.scale,
                         "ok": 1.0 if new.ok else 0.0,
                         "status": new.status,
+                        "rescued": 1.0 if rescued else 0.0,
                     }
                 )
                 t0_sh, shares = self.realiser.last_shares

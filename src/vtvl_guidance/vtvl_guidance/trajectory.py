@@ -371,6 +371,7 @@ class LandingOptimizer:
         margin: float = 0.0,
         margin_s: float = math.inf,
         upright_gain: float = 1.0,
+        max_tilt_rad: float | None = None,
     ) -> BurnPlan:
         """Plan the rest of the burn from the state ``(p0, v0)`` at ``t_now_s`` (``t_now_s >= t_ignition_s``; for a
         start before ignition, coast to it first with :func:`coast`).
@@ -385,11 +386,14 @@ class LandingOptimizer:
         ignition, the first cone overshooting its command) can spend, and the later plans shed if it is not spent.
         ``upright_gain``: the upright end's intervals take the motor this much stronger than ``scale`` (the thrust
         estimator's magnitude read over its axial read: upright, the gimbal has no turn to make and the whole thrust
-        is along the axis)."""
+        is along the axis). ``max_tilt_rad``: the tilt bound of this solve (default the config's ``max_tilt_rad``)."""
         import cvxpy as cp
 
         m_ = self.model
         c = self.cfg
+        tilt_max = c.max_tilt_rad if max_tilt_rad is None else float(max_tilt_rad)
+        if not 0.0 <= tilt_max < 0.5 * math.pi:
+            raise ValueError(f"LandingOptimizer.solve: max_tilt_rad {tilt_max!r} is outside [0, pi/2)")
         n = self.n
         t_bo = t_ignition_s + m_.landing_burn_s
         t0 = max(t_now_s, t_ignition_s)
@@ -416,12 +420,12 @@ class LandingOptimizer:
             A = np.where(upright, A * upright_gain, A)
         # upright: within a small cone about the vertical (the legs take a few degrees at contact), which leaves the
         # last part of the burn the authority to null the horizontal velocity the return to upright leaves behind
-        zmin = np.where(upright, A * math.cos(c.upright_tilt_rad), A * math.cos(c.max_tilt_rad))
+        zmin = np.where(upright, A * math.cos(c.upright_tilt_rad), A * math.cos(tilt_max))
         if c.taper_s > 0.0:
             # the tilt bound tapers to upright over taper_s before the upright end: the attitude loop follows a ramp
             # down more closely than a late step back to upright, which lags and loses vertical thrust where
             # nothing can make it up (a thrust that only sheds cannot recover height)
-            ramp = c.max_tilt_rad * np.clip((t_bo - c.upright_s - tn[1:]) / c.taper_s, 0.0, 1.0)
+            ramp = tilt_max * np.clip((t_bo - c.upright_s - tn[1:]) / c.taper_s, 0.0, 1.0)
             zmin = np.maximum(zmin, A * np.cos(np.maximum(ramp, c.upright_tilt_rad)))
         # aerodynamics, affine in the thrust direction, along the previous plan's velocities (or the current one)
         w0 = np.tile([0.0, 0.0, -G], (n, 1))
@@ -464,11 +468,11 @@ class LandingOptimizer:
         _assign(P["Cp"], 0.5 * (dt * dt * hold)[:, None] * (1.0 + coef))
         dt_mid = 0.5 * (dt[1:] + dt[:-1]) if n > 1 else dt
         _assign(P["rate"], c.max_turn_rate_rad_s * dt_mid)
-        _assign(P["tilt_rate"], math.sin(c.max_tilt_rad) * c.max_tilt_rate_rad_s * dt_mid)
+        _assign(P["tilt_rate"], math.sin(tilt_max) * c.max_tilt_rate_rad_s * dt_mid)
         floor = m_.standing_cg_height(cg_end)
         # a tilted vehicle reaches the ground first with a foot R sin(tilt) lower: keep that clear while the plan
         # may tilt (the last nodes are upright)
-        tilt_margin = m_.feet_radius_m * math.sin(c.max_tilt_rad)
+        tilt_margin = m_.feet_radius_m * math.sin(tilt_max)
         up_margin = m_.feet_radius_m * math.sin(c.upright_tilt_rad)
         up_node = np.r_[False, upright]
         # and a margin for what the plan cannot know (the attitude loop's lag returning upright, gimbal losses)
