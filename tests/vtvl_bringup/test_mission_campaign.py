@@ -225,9 +225,11 @@ def test_a_paired_comparison_counts_the_seeds_gained_and_lost():
         M.compare_runs(ref, [_run(7, "landed", 1.0)])
 
 
-def test_a_reference_that_is_not_a_campaign_is_refused_by_name(tmp_path, capsys):
+def test_a_reference_that_is_not_a_campaign_is_refused_by_name(tmp_path):
     """--compare reads DIR/runs.json before any flight: a missing or foreign file is an error naming it, exit 2."""
-    import importlib.util
+    import os
+    import subprocess
+    import sys
     from pathlib import Path
 
     with pytest.raises(ValueError, match="no such file"):
@@ -241,10 +243,11 @@ def test_a_reference_that_is_not_a_campaign_is_refused_by_name(tmp_path, capsys)
     (tmp_path / "runs.json").write_text(json.dumps({"runs": [_run(0, "landed", 1.0)]}))
     assert M.load_runs(tmp_path)[0]["seed"] == 0
 
+    # the script as a user runs it (in a process of its own: importing it would re-exec the interpreter into .venv)
     script = Path(__file__).resolve().parents[2] / "scripts" / "mission_campaign.py"
-    spec = importlib.util.spec_from_file_location("mission_campaign_cli", script)
-    cli = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(cli)
     missing = tmp_path / "nowhere"
-    assert cli.main(["--runs", "1", "--compare", str(missing), "--out", str(tmp_path / "out")]) == 2
-    assert "runs.json" in capsys.readouterr().err and not (tmp_path / "out").exists()
+    env = dict(os.environ, VTVL_IN_VENV="1")
+    cmd = [sys.executable, str(script), "--runs", "1", "--compare", str(missing), "--out", str(tmp_path / "out")]
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2, proc.stderr
+    assert "--compare" in proc.stderr and "runs.json" in proc.stderr and not (tmp_path / "out").exists()
