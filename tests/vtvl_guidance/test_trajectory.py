@@ -197,6 +197,42 @@ def test_coning_tilt_grows_at_the_slew_rate_and_returns_at_once():
     assert tilt == pytest.approx(target, abs=1e-12)
 
 
+@pytest.mark.parametrize("return_rate", [0.0, 1.0])
+def test_the_return_to_upright_is_rate_limited_only_when_asked(return_rate):
+    """From a 20 deg cone the plan turns upright (a tight vertical mean): with ``return_rate_rad_s`` the commanded
+    tilt falls by that rate a tick, along the axis' azimuth, down to upright; with 0 it is upright on the first tick.
+    A plain tilt that shrinks is limited the same way, and growing is never limited by it."""
+    A, dt = 14.0, 0.02
+    cone = A * np.array([0.0, 0.0, math.cos(math.radians(20.0))])
+    r = ConingRealiser(2.0, tilt_rate_rad_s=100.0, return_rate_rad_s=return_rate)
+    axis = np.array([0.0, 0.0, 1.0])
+    for _ in range(30):
+        u, _ud, tilt, _rho = r.direction(cone, A, dt, axis)
+        axis = u
+    assert tilt == pytest.approx(math.radians(20.0))
+    up = np.array([0.0, 0.0, A])
+    tilts = []
+    for _ in range(25):
+        u, _ud, tilt, rho = r.direction(up, A, dt, axis)
+        assert rho == 1.0 and np.linalg.norm(u) == pytest.approx(1.0)
+        assert math.acos(min(u[2], 1.0)) == pytest.approx(tilt, abs=1e-9)
+        tilts.append(tilt)
+        axis = u
+    if return_rate == 0.0:
+        np.testing.assert_allclose(tilts, 0.0, atol=1e-12)
+    else:
+        expected = np.maximum(math.radians(20.0) - return_rate * dt * np.arange(1, 26), 0.0)
+        np.testing.assert_allclose(tilts, expected, atol=1e-9)
+    # a plain tilt of 25 deg straight away (growing: not limited), then 5 deg (shrinking: limited)
+    big = A * np.array([math.sin(math.radians(25.0)), 0.0, math.cos(math.radians(25.0))])
+    small = A * np.array([math.sin(math.radians(5.0)), 0.0, math.cos(math.radians(5.0))])
+    _u, _ud, t_big, _rho = r.direction(big, A, dt, axis)
+    u, _ud, t_small, _rho = r.direction(small, A, dt, axis)
+    assert t_big == pytest.approx(math.radians(25.0))
+    want = math.radians(5.0) if return_rate == 0.0 else math.radians(25.0) - return_rate * dt
+    assert t_small == pytest.approx(want) and u[1] == pytest.approx(0.0, abs=1e-12) and u[0] > 0.0
+
+
 def test_the_landing_window_stops_the_nominal_motor_and_not_a_weak_one():
     """From the nominal motor's best ignition on an upright fall, its plan stops at the aim (the fall after burnout
     from ``aim_height`` is the whole touchdown speed) without touching the floor; a motor 10 % weak fired there

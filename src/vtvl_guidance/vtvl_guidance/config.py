@@ -120,6 +120,14 @@ class TrajectorySection:
     shed_weight_s3: float = spec(1.0, "s^3", 0.0, 100.0, "cost of the vertical thrust given up (squared, per second)")
     cone_rate_rad_s: float = spec(2.0, "rad/s", 0.1, 20.0, "azimuth rate of the coning that realises a relaxed thrust")
     lead_s: float = spec(0.1, "s", 0.0, 1.0, "the coning azimuth is commanded this far ahead (actuator and loop lag)")
+    return_rate_rad_s: float = spec(
+        0.0,
+        "rad/s",
+        0.0,
+        20.0,
+        "the realised tilt returns toward upright no faster than this (a step back saturates the gimbal and costs"
+        " axial thrust the plans cannot make up; 0: at once)",
+    )
     cone_feedforward: bool = spec(
         True, "-", doc="the plans see the cone's predicted swing (and tilt slew) per interval, not only its mean"
     )

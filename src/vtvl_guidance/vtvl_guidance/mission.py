@@ -242,7 +242,11 @@ class Guidance:
         self.phases = PhaseMachine(self.cfg.phases)
         self.tick_s = model.tick_s
         self.opt = LandingOptimizer(model, self.cfg.trajectory.to_trajectory_config())
-        self.realiser = ConingRealiser(self.cfg.trajectory.cone_rate_rad_s, lead_s=self.cfg.trajectory.lead_s)
+        self.realiser = ConingRealiser(
+            self.cfg.trajectory.cone_rate_rad_s,
+            lead_s=self.cfg.trajectory.lead_s,
+            return_rate_rad_s=self.cfg.trajectory.return_rate_rad_s,
+        )
         tc = self.cfg.trajectory
         self._gimbal_loss = bool(tc.gimbal_loss and tc.slew_model)
         self.thrust = ThrustEstimator(model, read=tc.thrust_read)

@@ -647,17 +647,18 @@ class AxisFollower:
 
 
 # the realiser's state vector (ConingRealiser._st)
-_PHI, _TILT, _LAG, _ACTIVE, _HAS_LAST, _LAST_PHI = range(6)
+_PHI, _TILT, _LAG, _ACTIVE, _HAS_LAST, _LAST_PHI, _CMD_TILT, _HAS_CMD = range(8)
 
 
 @njit(cache=True)
-def _realiser_step(st, ax, ay, az, a_max, dt_s, cx, cy, cz, rate, tight_tol, lead_s, tilt_rate):
+def _realiser_step(st, ax, ay, az, a_max, dt_s, cx, cy, cz, rate, tight_tol, lead_s, tilt_rate, down_rate):
     """:meth:`ConingRealiser.direction` on scalars and the state ``st`` (updated in place): ``(u, u_dot_xy, tilt,
     rho)`` flattened. Compiled: the prediction runs it ~170 times per replan."""
     cur_tilt = math.acos(min(max(cz, -1.0), 1.0))
     amag = math.sqrt(ax * ax + ay * ay + az * az)
     if a_max <= 1e-9 or amag <= 1e-12:
         st[_ACTIVE] = 0.0
+        st[_HAS_CMD] = 0.0
         st[_TILT] = cur_tilt
         return 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
     cos_t = min(max(az / a_max, -1.0), 1.0)
@@ -667,7 +668,20 @@ def _realiser_step(st, ax, ay, az, a_max, dt_s, cx, cy, cz, rate, tight_tol, lea
         st[_ACTIVE] = 0.0
         st[_TILT] = cur_tilt
         ux, uy, uz = ax / amag, ay / amag, az / amag
-        return ux, uy, uz, 0.0, 0.0, math.acos(min(max(uz, -1.0), 1.0)), 1.0
+        tl = math.acos(min(max(uz, -1.0), 1.0))
+        if down_rate > 0.0 and st[_HAS_CMD] != 0.0 and tl < st[_CMD_TILT] - down_rate * dt_s:
+            # back toward upright no faster than down_rate from the last commanded tilt, along this azimuth
+            tl = st[_CMD_TILT] - down_rate * dt_s
+            hh = math.sqrt(ux * ux + uy * uy)
+            if hh > 1e-9:
+                ux, uy = math.sin(tl) * ux / hh, math.sin(tl) * uy / hh
+            elif cx * cx + cy * cy > 1e-12:
+                hc = math.sqrt(cx * cx + cy * cy)
+                ux, uy = math.sin(tl) * cx / hc, math.sin(tl) * cy / hc
+            uz = math.cos(tl)
+        st[_CMD_TILT] = tl
+        st[_HAS_CMD] = 1.0
+        return ux, uy, uz, 0.0, 0.0, tl, 1.0
     rho = min(1.0, h / (a_max * math.sin(target_tilt)))
     phi0 = math.atan2(ay, ax) if h > 1e-12 else 0.0
     if st[_ACTIVE] == 0.0:
@@ -685,6 +699,10 @@ def _realiser_step(st, ax, ay, az, a_max, dt_s, cx, cy, cz, rate, tight_tol, lea
     # into the cone at the slew rate (a step would saturate the gimbal and overshoot); back toward upright at
     # once: a tumbling ignition starts the burn at up to 70 deg, and every tick spent there loses vertical thrust
     st[_TILT] = min(st[_TILT] + tilt_rate * dt_s, target_tilt)
+    if down_rate > 0.0 and st[_HAS_CMD] != 0.0:
+        st[_TILT] = max(st[_TILT], min(st[_CMD_TILT], st[_TILT] + tilt_rate * dt_s) - down_rate * dt_s)
+    st[_CMD_TILT] = st[_TILT]
+    st[_HAS_CMD] = 1.0
     s = math.sin(st[_TILT])
     kappa = 2.0 * rho / (1.0 + rho * rho)
     phidot = rate * (1.0 - kappa * math.cos(st[_PHI] - phi0))
@@ -703,6 +721,7 @@ def _predict_swing(
     tight_tol,
     lead_s,
     tilt_rate,
+    down_rate,
     a_n,
     a_max,
     t,
@@ -744,7 +763,7 @@ def _predict_swing(
         ax, ay, az = a_n[i, 0], a_n[i, 1], a_n[i, 2]
         am = a_max[i]
         ux, uy, uz, _dx, _dy, _tl, _rho = _realiser_step(
-            st, ax, ay, az, am, dt_s, cx, cy, cz, rate, tight_tol, lead_s, tilt_rate
+            st, ax, ay, az, am, dt_s, cx, cy, cz, rate, tight_tol, lead_s, tilt_rate, down_rate
         )
         if st[_ACTIVE] != 0.0:  # the loop follows the sweep itself, not the lead it is commanded with
             s_ = math.sin(st[_TILT])
@@ -812,13 +831,19 @@ class ConingRealiser:
     """
 
     def __init__(
-        self, cone_rate_rad_s: float, tight_tol: float = 0.995, lead_s: float = 0.0, tilt_rate_rad_s: float = 1.0
+        self,
+        cone_rate_rad_s: float,
+        tight_tol: float = 0.995,
+        lead_s: float = 0.0,
+        tilt_rate_rad_s: float = 1.0,
+        return_rate_rad_s: float = 0.0,
     ):
         self.rate = float(cone_rate_rad_s)
         self.tight_tol = float(tight_tol)
         self.lead_s = float(lead_s)
         self.tilt_rate = float(tilt_rate_rad_s)
-        self._st = np.zeros(6)
+        self.down_rate = float(return_rate_rad_s)
+        self._st = np.zeros(8)
         self.last_shares: tuple[float, np.ndarray] = (math.nan, np.ones(0))
 
     @property
@@ -892,6 +917,7 @@ class ConingRealiser:
             self.tight_tol,
             self.lead_s,
             self.tilt_rate,
+            self.down_rate,
             a_n,
             a_max,
             t,
@@ -926,6 +952,7 @@ class ConingRealiser:
             self.tight_tol,
             self.lead_s,
             self.tilt_rate,
+            self.down_rate,
         )
         return np.array([ux, uy, uz]), np.array([dx, dy, 0.0]), tilt, rho
 
