@@ -7,6 +7,7 @@ import json
 import math
 import shlex
 
+import numpy as np
 import pytest
 
 from vtvl_bringup.campaign import mission as M
@@ -129,6 +130,8 @@ def test_two_runs_summary_and_outputs(tmp_path):
     assert sum(s["verdicts"].values()) == 2
     assert files["distributions"].is_file()
     assert sum(b["runs"] for b in s["by_surplus"]) == 2
+    touched = [r for r in res["runs"] if r["contact_after_burnout_s"] is not None]
+    assert sum(b["runs"] for b in s["by_contact_instant"]["bins"]) == len(touched)
     fails = files["failures"].read_text()
     for r in res["runs"]:
         assert r["fired"] and r["phases"][:3] == ["PAD", "ASCENT", "COAST"]
@@ -209,6 +212,35 @@ def test_runs_are_binned_by_their_landing_motor_and_the_window_is_the_motors_tha
     assert (w["runs_inside"], w["failed_inside"]) == (4, [2])
     assert (w["failed_weaker"], w["failed_stronger"]) == ([0], [5])
     assert M.by_landing_motor([_run(0, "crashed", 1.0)], sigma)["window"] is None  # nothing landed: no window
+
+
+def _contact(seed: int, verdict: str, t_s, h_m_s: float = 0.2) -> dict:
+    return {"seed": seed, "verdict": verdict, "contact_after_burnout_s": t_s, "contact_horizontal_speed_m_s": h_m_s}
+
+
+def test_runs_are_binned_by_their_contact_instant_and_the_window_is_the_contacts_that_landed():
+    runs = [
+        _contact(0, "crashed", -0.6),  # a weak motor: down before burnout, far earlier than any landing
+        _contact(1, "landed", -0.15, 0.1),  # the window's early edge
+        _contact(2, "relifted", -0.12, 1.2),  # inside it: lost to its horizontal speed and the thrust left
+        _contact(3, "landed", 0.04, 0.3),
+        _contact(4, "landed", 0.09, 0.5),  # the late edge
+        _contact(5, "hard", 0.25),  # stopped high: fell after burnout
+        _contact(6, "timeout", None),  # no contact: not counted
+    ]
+    bc = M.by_contact_instant(runs, edges=(-0.2, -0.1, 0.0, 0.1, 0.2))
+    assert sum(b["runs"] for b in bc["bins"]) == 6
+    at = {(b["lo_s"], b["hi_s"]): b for b in bc["bins"]}
+    assert at[(-math.inf, -0.2)]["verdicts"]["crashed"] == 1
+    assert at[(-0.2, -0.1)]["runs"] == 2 and at[(-0.2, -0.1)]["landed"] == 1
+    assert at[(-0.2, -0.1)]["verdicts"]["relifted"] == 1
+    assert at[(0.0, 0.1)]["landed"] == 2 and at[(0.2, math.inf)]["verdicts"]["hard"] == 1
+    w = bc["window"]
+    assert (w["earliest_landed_s"], w["latest_landed_s"]) == (-0.15, 0.09)
+    assert (w["runs_inside"], w["failed_inside"]) == (4, [2])
+    assert bc["median_s"] == pytest.approx(np.median([-0.6, -0.15, -0.12, 0.04, 0.09, 0.25]))
+    assert bc["horizontal_speed_p50_m_s"] == pytest.approx(np.percentile([0.2, 0.1, 1.2, 0.3, 0.5, 0.2], 50))
+    assert M.by_contact_instant([_contact(0, "hard", 0.3)])["window"] is None  # nothing landed: no window
 
 
 def test_a_paired_comparison_counts_the_seeds_gained_and_lost():

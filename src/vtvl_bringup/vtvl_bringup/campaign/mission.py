@@ -50,6 +50,8 @@ __all__ = [
     "SURPLUS_BINS_M_S",
     "by_surplus",
     "by_landing_motor",
+    "by_contact_instant",
+    "CONTACT_BINS_S",
     "compare_runs",
     "comparison_markdown",
     "load_runs",
@@ -381,6 +383,44 @@ def by_landing_motor(runs: list[dict[str, Any]], sigma: float) -> dict[str, Any]
     return {"sigma": sigma, "bins": rows, "window": window}
 
 
+CONTACT_BINS_S = (-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3)  # s after the landing motor's burnout
+
+
+def by_contact_instant(runs: list[dict[str, Any]], edges: Sequence[float] = CONTACT_BINS_S) -> dict[str, Any]:
+    """Runs and verdicts per bin of the first contact's instant after the landing motor's burnout (negative: before
+    it, with thrust left), and the *window* in time: the earliest and the latest contact that landed, how many runs
+    touched down inside it and which of them failed. Early contacts re-lift or land hard with the sustain still
+    burning; late ones fall from too high. Also the contact instants' median and the horizontal speed at contact
+    (p50, p90; m/s), which spends part of the legs' speed limit."""
+    sel = [r for r in runs if r.get("contact_after_burnout_s") is not None]
+    lims = [-math.inf, *edges, math.inf]
+    rows = []
+    for lo, hi in itertools.pairwise(lims):
+        b = [r for r in sel if lo <= r["contact_after_burnout_s"] < hi]
+        verdicts = {v: sum(r["verdict"] == v for r in b) for v in vd.VERDICTS}
+        rows.append({"lo_s": lo, "hi_s": hi, "runs": len(b), "landed": verdicts[vd.LANDED], "verdicts": verdicts})
+    ok = [r["contact_after_burnout_s"] for r in sel if r["verdict"] == vd.LANDED]
+    window = None
+    if ok:
+        lo, hi = min(ok), max(ok)
+        inside = [r for r in sel if lo <= r["contact_after_burnout_s"] <= hi]
+        window = {
+            "earliest_landed_s": lo,
+            "latest_landed_s": hi,
+            "runs_inside": len(inside),
+            "failed_inside": sorted(r["seed"] for r in inside if r["verdict"] != vd.LANDED),
+        }
+    ts = [r["contact_after_burnout_s"] for r in sel]
+    hs = [r["contact_horizontal_speed_m_s"] for r in sel if r.get("contact_horizontal_speed_m_s") is not None]
+    return {
+        "bins": rows,
+        "window": window,
+        "median_s": float(np.median(ts)) if ts else None,
+        "horizontal_speed_p50_m_s": float(np.percentile(hs, 50)) if hs else None,
+        "horizontal_speed_p90_m_s": float(np.percentile(hs, 90)) if hs else None,
+    }
+
+
 def load_runs(campaign_dir: str | Path) -> list[dict[str, Any]]:
     """The runs of a campaign written by :func:`write_outputs` (``DIR/runs.json``); ValueError naming the file if it
     is missing or is not a campaign's."""
@@ -459,6 +499,7 @@ def write_outputs(result: dict[str, Any], out_dir: str | Path, plots: bool = Tru
         result.get("config", {}).get("dispersions", {}).get("impulse_sigma", MissionDispersions().impulse_sigma)
     )
     summ["by_landing_motor"] = by_landing_motor(result["runs"], sigma)
+    summ["by_contact_instant"] = by_contact_instant(result["runs"])
     summ["config"] = result["config"]
     files = {"summary": out / "summary.json", "runs": out / "runs.json", "failures": out / "failures.md"}
     files["summary"].write_text(json.dumps(summ, indent=2))
@@ -510,6 +551,23 @@ def write_outputs(result: dict[str, Any], out_dir: str | Path, plots: bool = Tru
             f"landed. Inside it {len(w['failed_inside'])} of {w['runs_inside']} runs failed (seeds "
             f"{seeds(w['failed_inside'])}); weaker: {seeds(w['failed_weaker'])}; "
             f"stronger: {seeds(w['failed_stronger'])}.",
+        ]
+    bc = summ["by_contact_instant"]
+    lines += [
+        "",
+        "Landed by the first contact's instant after the landing motor's burnout (negative: before it, thrust left):",
+        "",
+        *bin_table("contact after burnout, s", bc["bins"], "lo_s", "hi_s", "+.2f"),
+    ]
+    wc = bc["window"]
+    if wc is not None:
+        lines += [
+            "",
+            f"The window: contacts from {wc['earliest_landed_s']:+.3f} s to {wc['latest_landed_s']:+.3f} s landed. "
+            f"Inside it {len(wc['failed_inside'])} of {wc['runs_inside']} runs failed (seeds "
+            f"{seeds(wc['failed_inside'])}). The median contact: {f(bc['median_s'], '+.3f')} s; the horizontal speed "
+            f"at contact p50 / p90: {f(bc['horizontal_speed_p50_m_s'], '.2f')} / "
+            f"{f(bc['horizontal_speed_p90_m_s'], '.2f')} m/s.",
         ]
     lines += [
         "",
