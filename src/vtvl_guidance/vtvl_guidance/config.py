@@ -104,7 +104,14 @@ class TrajectorySection:
     aim_height_m: float = spec(
         0.025, "m", 0.0, 2.0, "feet above the ground at burnout (the fall after it: 0.70 m/s from 2.5 cm)"
     )
-    pad_weight_1_s2: float = spec(0.05, "1/s^2", 0.0, 100.0, "cost of the miss distance, (m/s)^2 per m^2")
+    pad_weight_1_s2: float = spec(
+        0.035,
+        "1/s^2",
+        0.0,
+        100.0,
+        "cost of the miss distance, (m/s)^2 per m^2 (0.035: 245 of 300 dispersed runs land against 235 at 0.05;"
+        " docs/guidance.md)",
+    )
     speed_limit_m_s: float = spec(
         1.4, "m/s", 0.0, 10.0, "planned touchdown speed above which the speed-limit weight applies (legs: 1.5 m/s)"
     )
