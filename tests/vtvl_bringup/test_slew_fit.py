@@ -62,7 +62,7 @@ def _synthetic_capture(model: GuidanceModel, tilt0_deg: float = 9.0, rate0: floa
         calls.append(
             {
                 "t_s": float(t_s[j]),
-                "realiser": np.zeros(6),
+                "realiser": np.zeros(ConingRealiser.state_size),
                 "plan": plan,
                 "axis_n": np.array(fol.r),
                 "lead_s": 0.0,
@@ -78,7 +78,7 @@ def _synthetic_capture(model: GuidanceModel, tilt0_deg: float = 9.0, rate0: floa
         verdict="synthetic",
         t_fire_s=-0.1,
         tick_s=DT,
-        realiser_cfg=(re.rate, re.tight_tol, re.lead_s, re.tilt_rate),
+        realiser_cfg=(re.rate, re.tight_tol, re.lead_s, re.tilt_rate, re.down_rate),
         calls=calls,
         t_s=t_s,
         thrust_dir_n=thrust_dir,

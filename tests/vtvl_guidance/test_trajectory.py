@@ -175,6 +175,19 @@ def test_coning_realises_the_mean_thrust(rho):
     np.testing.assert_allclose(mean, a / A, atol=0.01)
 
 
+def test_a_realiser_state_of_another_length_is_refused_by_name():
+    """The compiled step indexes the state unchecked: a replayed or hand-made state of another length (the law's
+    state grew from 6 to 8 entries) is an error naming it, before the kernel could write past its end."""
+    r = ConingRealiser(2.0)
+    a = 14.0 * np.array([0.0, 0.0, 1.0])
+    r._st = np.zeros(6)
+    with pytest.raises(ValueError, match=r"ConingRealiser: its state .* shape \(8,\)"):
+        r.direction(a, 14.0, 0.02, np.array([0.0, 0.0, 1.0]))
+    r._st = np.zeros(ConingRealiser.state_size)
+    u, _ud, _t, _rho = r.direction(a, 14.0, 0.02, np.array([0.0, 0.0, 1.0]))
+    np.testing.assert_allclose(u, [0.0, 0.0, 1.0], atol=1e-12)
+
+
 def test_tight_mean_is_flown_as_a_plain_tilt():
     r = ConingRealiser(3.0)
     a = 14.0 * np.array([math.sin(0.2), 0.0, math.cos(0.2)])

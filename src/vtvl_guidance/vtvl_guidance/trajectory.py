@@ -648,6 +648,7 @@ class AxisFollower:
 
 # the realiser's state vector (ConingRealiser._st)
 _PHI, _TILT, _LAG, _ACTIVE, _HAS_LAST, _LAST_PHI, _CMD_TILT, _HAS_CMD = range(8)
+_REALISER_STATE = 8  # its length: the compiled steps index it unchecked
 
 
 @njit(cache=True)
@@ -843,8 +844,21 @@ class ConingRealiser:
         self.lead_s = float(lead_s)
         self.tilt_rate = float(tilt_rate_rad_s)
         self.down_rate = float(return_rate_rad_s)
-        self._st = np.zeros(8)
+        self._st = np.zeros(_REALISER_STATE)
         self.last_shares: tuple[float, np.ndarray] = (math.nan, np.ones(0))
+
+    state_size = _REALISER_STATE
+
+    def _checked_state(self) -> np.ndarray:
+        """The state, refused by name if it is not this law's (a replayed or hand-made one of another length would
+        have the compiled step write past its end)."""
+        st = self._st
+        if not isinstance(st, np.ndarray) or st.shape != (_REALISER_STATE,) or st.dtype != np.float64:
+            shape = getattr(st, "shape", None)
+            raise ValueError(
+                f"ConingRealiser: its state must be a float64 array of shape ({_REALISER_STATE},), not {shape!r}"
+            )
+        return st
 
     @property
     def active(self) -> bool:
@@ -895,7 +909,7 @@ class ConingRealiser:
         steps = max(0, math.ceil((tn[-1] - 1e-9 - t0_s) / dt_s))
         if steps == 0:
             return np.zeros((nout, 3))
-        st = self._st.copy()
+        st = self._checked_state().copy()
         st[_LAG] = 0.0
         t = t0_s + dt_s * np.arange(steps)
         ka = np.clip(np.searchsorted(plan.t_s, t + 0.5 * dt_s + lead_s, side="right") - 1, 0, len(plan.a_n) - 1)
@@ -941,7 +955,7 @@ class ConingRealiser:
     ) -> tuple[np.ndarray, np.ndarray, float, float]:
         """``(u, u_dot, tilt, rho)``: the thrust direction (n) for the coming tick, its rate, tilt and ρ."""
         ux, uy, uz, dx, dy, tilt, rho = _realiser_step(
-            self._st,
+            self._checked_state(),
             float(a[0]),
             float(a[1]),
             float(a[2]),
