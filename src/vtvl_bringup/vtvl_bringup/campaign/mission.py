@@ -341,15 +341,23 @@ def summarize(runs: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+def _verdict_bins(
+    items: Sequence[tuple[dict[str, Any], float]], edges: Sequence[float], lo_key: str, hi_key: str
+) -> list[dict[str, Any]]:
+    """Runs and verdicts per bin of a value (``items``: (run, value) pairs; open-ended first and last bins), each
+    row ``{lo_key, hi_key, "runs", "landed", "verdicts"}``: the one binning every campaign table uses."""
+    rows = []
+    for lo, hi in itertools.pairwise([-math.inf, *edges, math.inf]):
+        sel = [r for r, x in items if lo <= x < hi]
+        verdicts = {v: sum(r["verdict"] == v for r in sel) for v in vd.VERDICTS}
+        rows.append({lo_key: lo, hi_key: hi, "runs": len(sel), "landed": verdicts[vd.LANDED], "verdicts": verdicts})
+    return rows
+
+
 def by_surplus(runs: list[dict[str, Any]], edges: Sequence[float] = SURPLUS_BINS_M_S) -> list[dict[str, Any]]:
     """Runs and verdicts per bin of the 1-D surplus (:func:`surplus_1d`; open-ended first and last bins)."""
-    lims = [-math.inf, *edges, math.inf]
-    rows = []
-    for lo, hi in itertools.pairwise(lims):
-        sel = [r for r in runs if r.get("surplus_1d_m_s") is not None and lo <= r["surplus_1d_m_s"] < hi]
-        verdicts = {v: sum(r["verdict"] == v for r in sel) for v in vd.VERDICTS}
-        rows.append({"lo_m_s": lo, "hi_m_s": hi, "runs": len(sel), "landed": verdicts[vd.LANDED], "verdicts": verdicts})
-    return rows
+    items = [(r, r["surplus_1d_m_s"]) for r in runs if r.get("surplus_1d_m_s") is not None]
+    return _verdict_bins(items, edges, "lo_m_s", "hi_m_s")
 
 
 def by_landing_motor(runs: list[dict[str, Any]], sigma: float) -> dict[str, Any]:
@@ -359,14 +367,7 @@ def by_landing_motor(runs: list[dict[str, Any]], sigma: float) -> dict[str, Any]
     key = "landing_motor.thrust_scale"
     dev = [(r, float(r["dispersions"][key]) - 1.0) for r in runs if key in r.get("dispersions", {})]
     edges = (-2.0, -1.5, -1.0, -0.5, 0.5, 1.0, 1.5, 2.0)
-    lims = [-math.inf, *edges, math.inf]
-    rows = []
-    for lo, hi in itertools.pairwise(lims):
-        sel = [r for r, d in dev if sigma > 0.0 and lo <= d / sigma < hi] if sigma > 0.0 else []
-        verdicts = {v: sum(r["verdict"] == v for r in sel) for v in vd.VERDICTS}
-        rows.append(
-            {"lo_sigma": lo, "hi_sigma": hi, "runs": len(sel), "landed": verdicts[vd.LANDED], "verdicts": verdicts}
-        )
+    rows = _verdict_bins([(r, d / sigma) for r, d in dev] if sigma > 0.0 else [], edges, "lo_sigma", "hi_sigma")
     ok = [d for r, d in dev if r["verdict"] == vd.LANDED]
     window = None
     if ok:
@@ -393,12 +394,7 @@ def by_contact_instant(runs: list[dict[str, Any]], edges: Sequence[float] = CONT
     burning; late ones fall from too high. Also the contact instants' median and the horizontal speed at contact
     (p50, p90; m/s), which spends part of the legs' speed limit."""
     sel = [r for r in runs if r.get("contact_after_burnout_s") is not None]
-    lims = [-math.inf, *edges, math.inf]
-    rows = []
-    for lo, hi in itertools.pairwise(lims):
-        b = [r for r in sel if lo <= r["contact_after_burnout_s"] < hi]
-        verdicts = {v: sum(r["verdict"] == v for r in b) for v in vd.VERDICTS}
-        rows.append({"lo_s": lo, "hi_s": hi, "runs": len(b), "landed": verdicts[vd.LANDED], "verdicts": verdicts})
+    rows = _verdict_bins([(r, r["contact_after_burnout_s"]) for r in sel], edges, "lo_s", "hi_s")
     ok = [r["contact_after_burnout_s"] for r in sel if r["verdict"] == vd.LANDED]
     window = None
     if ok:
