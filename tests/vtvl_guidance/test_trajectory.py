@@ -177,11 +177,11 @@ def test_coning_realises_the_mean_thrust(rho):
 
 def test_a_realiser_state_of_another_length_is_refused_by_name():
     """The compiled step indexes the state unchecked: a replayed or hand-made state of another length (the law's
-    state grew from 6 to 8 entries) is an error naming it, before the kernel could write past its end."""
+    state grew from 6 to 8 entries, then 9) is an error naming it, before the kernel could write past its end."""
     r = ConingRealiser(2.0)
     a = 14.0 * np.array([0.0, 0.0, 1.0])
     r._st = np.zeros(6)
-    with pytest.raises(ValueError, match=r"ConingRealiser: its state .* shape \(8,\)"):
+    with pytest.raises(ValueError, match=rf"ConingRealiser: its state .* shape \({ConingRealiser.state_size},\)"):
         r.direction(a, 14.0, 0.02, np.array([0.0, 0.0, 1.0]))
     r._st = np.zeros(ConingRealiser.state_size)
     u, _ud, _t, _rho = r.direction(a, 14.0, 0.02, np.array([0.0, 0.0, 1.0]))
@@ -194,6 +194,47 @@ def test_tight_mean_is_flown_as_a_plain_tilt():
     u, u_dot, tilt, rho = r.direction(a, 14.0, 0.02, np.array([0.0, 0.0, 1.0]))
     np.testing.assert_allclose(u, a / 14.0, atol=1e-12)
     assert tilt == pytest.approx(0.2) and rho == 1.0 and np.all(u_dot == 0.0)
+
+
+@pytest.mark.parametrize("hold", [0, 3])
+def test_a_running_cone_holds_through_a_few_tight_ticks_only_when_asked(hold):
+    """A cone is running when the plan turns tight (a plain tilt of 15 deg toward azimuth 2 rad): with
+    ``hold_ticks`` 0 the command is that tilt at once; with 3 the sweep goes on for 3 ticks, its tilt the plan's
+    and its azimuth sweeping on toward the mean's (rho -> 1: it slows where it nears it), and the 4th tight tick
+    flies the tilt. A relaxed tick in between starts the count again."""
+    A, dt, tilt = 14.0, 0.02, math.radians(15.0)
+    cone = A * np.array([0.0, 0.0, math.cos(tilt)])
+    phi0 = 2.0
+    tight = A * np.array([math.sin(tilt) * math.cos(phi0), math.sin(tilt) * math.sin(phi0), math.cos(tilt)])
+
+    def run(seq):
+        r = ConingRealiser(2.0, tilt_rate_rad_s=100.0, hold_ticks=hold)
+        axis = np.array([0.0, 0.0, 1.0])
+        out = []
+        for a in seq:
+            u, _ud, tl, _rho = r.direction(a, A, dt, axis)
+            out.append((u, r.active, tl))
+            axis = u
+        return out
+
+    out = run([cone] * 10 + [tight] * 5)
+    assert all(active for _u, active, _t in out[:10])
+    gaps = []
+    for k, (u, active, tl) in enumerate(out[10:]):
+        assert tl == pytest.approx(tilt, abs=1e-9)
+        if k < hold:
+            assert active
+            gaps.append(abs((math.atan2(u[1], u[0]) - phi0 + math.pi) % (2 * math.pi) - math.pi))
+        else:
+            assert not active
+            np.testing.assert_allclose(u, tight / A, atol=1e-12)
+    assert all(np.diff(gaps) < 0.0)  # toward the mean's azimuth, from behind it
+    if hold:
+        # two tight ticks, one relaxed, then three tight ones: still coning (the count restarted)
+        out = run([cone] * 10 + [tight] * 2 + [cone] + [tight] * 3)
+        assert all(active for _u, active, _t in out)
+    with pytest.raises(ValueError, match="hold_ticks"):
+        ConingRealiser(2.0, hold_ticks=-1)
 
 
 def test_coning_tilt_grows_at_the_slew_rate_and_returns_at_once():

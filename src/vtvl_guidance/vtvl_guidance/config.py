@@ -127,6 +127,14 @@ class TrajectorySection:
     shed_weight_s3: float = spec(1.0, "s^3", 0.0, 100.0, "cost of the vertical thrust given up (squared, per second)")
     cone_rate_rad_s: float = spec(2.0, "rad/s", 0.1, 20.0, "azimuth rate of the coning that realises a relaxed thrust")
     lead_s: float = spec(0.1, "s", 0.0, 1.0, "the coning azimuth is commanded this far ahead (actuator and loop lag)")
+    cone_hold_ticks: int = spec(
+        0,
+        "-",
+        0,
+        50,
+        "a running cone goes on (its azimuth sweeping toward the mean's) through up to this many ticks of a tight"
+        " plan before it turns into a plain tilt (0: at once; a plan alternating between the two flips the command)",
+    )
     return_rate_rad_s: float = spec(
         0.0,
         "rad/s",

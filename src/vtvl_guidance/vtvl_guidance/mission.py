@@ -246,6 +246,7 @@ class Guidance:
             self.cfg.trajectory.cone_rate_rad_s,
             lead_s=self.cfg.trajectory.lead_s,
             return_rate_rad_s=self.cfg.trajectory.return_rate_rad_s,
+            hold_ticks=self.cfg.trajectory.cone_hold_ticks,
         )
         tc = self.cfg.trajectory
         self._gimbal_loss = bool(tc.gimbal_loss and tc.slew_model)

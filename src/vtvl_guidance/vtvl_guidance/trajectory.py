@@ -647,12 +647,12 @@ class AxisFollower:
 
 
 # the realiser's state vector (ConingRealiser._st)
-_PHI, _TILT, _LAG, _ACTIVE, _HAS_LAST, _LAST_PHI, _CMD_TILT, _HAS_CMD = range(8)
-_REALISER_STATE = 8  # its length: the compiled steps index it unchecked
+_PHI, _TILT, _LAG, _ACTIVE, _HAS_LAST, _LAST_PHI, _CMD_TILT, _HAS_CMD, _TIGHT_N = range(9)
+_REALISER_STATE = 9  # its length: the compiled steps index it unchecked
 
 
 @njit(cache=True)
-def _realiser_step(st, ax, ay, az, a_max, dt_s, cx, cy, cz, rate, tight_tol, lead_s, tilt_rate, down_rate):
+def _realiser_step(st, ax, ay, az, a_max, dt_s, cx, cy, cz, rate, tight_tol, lead_s, tilt_rate, down_rate, hold):
     """:meth:`ConingRealiser.direction` on scalars and the state ``st`` (updated in place): ``(u, u_dot_xy, tilt,
     rho)`` flattened. Compiled: the prediction runs it ~170 times per replan."""
     cur_tilt = math.acos(min(max(cz, -1.0), 1.0))
@@ -665,8 +665,17 @@ def _realiser_step(st, ax, ay, az, a_max, dt_s, cx, cy, cz, rate, tight_tol, lea
     cos_t = min(max(az / a_max, -1.0), 1.0)
     target_tilt = math.acos(cos_t)
     h = math.sqrt(ax * ax + ay * ay)
-    if amag / a_max >= tight_tol or math.sin(target_tilt) < 1e-6:
+    tight = amag / a_max >= tight_tol or math.sin(target_tilt) < 1e-6
+    if tight and st[_ACTIVE] != 0.0 and st[_TIGHT_N] < hold and math.sin(target_tilt) >= 1e-6:
+        # a cone running and a tight mean for fewer than ``hold`` ticks: the sweep goes on with rho -> 1 (its
+        # azimuth dwells toward the mean's), so a plan that turns tight for a tick does not flip the command
+        st[_TIGHT_N] += 1.0
+        tight = False
+    elif not tight:
+        st[_TIGHT_N] = 0.0
+    if tight:
         st[_ACTIVE] = 0.0
+        st[_TIGHT_N] = 0.0
         st[_TILT] = cur_tilt
         ux, uy, uz = ax / amag, ay / amag, az / amag
         tl = math.acos(min(max(uz, -1.0), 1.0))
@@ -723,6 +732,7 @@ def _predict_swing(
     lead_s,
     tilt_rate,
     down_rate,
+    hold,
     a_n,
     a_max,
     t,
@@ -764,7 +774,7 @@ def _predict_swing(
         ax, ay, az = a_n[i, 0], a_n[i, 1], a_n[i, 2]
         am = a_max[i]
         ux, uy, uz, _dx, _dy, _tl, _rho = _realiser_step(
-            st, ax, ay, az, am, dt_s, cx, cy, cz, rate, tight_tol, lead_s, tilt_rate, down_rate
+            st, ax, ay, az, am, dt_s, cx, cy, cz, rate, tight_tol, lead_s, tilt_rate, down_rate, hold
         )
         if st[_ACTIVE] != 0.0:  # the loop follows the sweep itself, not the lead it is commanded with
             s_ = math.sin(st[_TILT])
@@ -838,12 +848,16 @@ class ConingRealiser:
         lead_s: float = 0.0,
         tilt_rate_rad_s: float = 1.0,
         return_rate_rad_s: float = 0.0,
+        hold_ticks: int = 0,
     ):
         self.rate = float(cone_rate_rad_s)
         self.tight_tol = float(tight_tol)
         self.lead_s = float(lead_s)
         self.tilt_rate = float(tilt_rate_rad_s)
         self.down_rate = float(return_rate_rad_s)
+        if hold_ticks < 0:
+            raise ValueError(f"ConingRealiser: hold_ticks must be >= 0, not {hold_ticks!r}")
+        self.hold = float(hold_ticks)
         self._st = np.zeros(_REALISER_STATE)
         self.last_shares: tuple[float, np.ndarray] = (math.nan, np.ones(0))
 
@@ -876,6 +890,7 @@ class ConingRealiser:
     def reset(self) -> None:
         self._st[_ACTIVE] = 0.0
         self._st[_HAS_LAST] = 0.0
+        self._st[_TIGHT_N] = 0.0
 
     def predict_swing(
         self,
@@ -932,6 +947,7 @@ class ConingRealiser:
             self.lead_s,
             self.tilt_rate,
             self.down_rate,
+            self.hold,
             a_n,
             a_max,
             t,
@@ -967,6 +983,7 @@ class ConingRealiser:
             self.lead_s,
             self.tilt_rate,
             self.down_rate,
+            self.hold,
         )
         return np.array([ux, uy, uz]), np.array([dx, dy, 0.0]), tilt, rho
 

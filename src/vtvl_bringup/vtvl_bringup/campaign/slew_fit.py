@@ -53,7 +53,9 @@ class Capture:
     verdict: str
     t_fire_s: float
     tick_s: float
-    realiser_cfg: tuple[float, ...]  # the flight's realiser: (cone rate, tight_tol, lead_s, tilt rate, return rate)
+    realiser_cfg: tuple[
+        float, ...
+    ]  # the flight's realiser: (cone rate, tight_tol, lead_s, tilt rate, return rate, hold)
     calls: list[dict[str, Any]] = field(default_factory=list)
     t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))  # tick ends
     thrust_dir_n: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # over the tick ending at t_s
@@ -123,7 +125,14 @@ def capture(spec: MissionSpec, nominal: bool = False) -> Capture:
         verdict=str(end.get("verdict", "unknown")),
         t_fire_s=float(g.t_fire) if g.t_fire is not None else math.nan,
         tick_s=float(g.tick_s),
-        realiser_cfg=(realiser.rate, realiser.tight_tol, realiser.lead_s, realiser.tilt_rate, realiser.down_rate),
+        realiser_cfg=(
+            realiser.rate,
+            realiser.tight_tol,
+            realiser.lead_s,
+            realiser.tilt_rate,
+            realiser.down_rate,
+            int(realiser.hold),
+        ),
         calls=calls,
         t_s=t,
         thrust_dir_n=d,
