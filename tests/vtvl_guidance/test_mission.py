@@ -332,6 +332,34 @@ def test_a_tie_on_the_expected_cost_is_decided_by_the_nominal_motor():
     assert seq0[-1][1] and seq0[-1][0] <= ties[0][0] + 1e-9
 
 
+@pytest.mark.parametrize("centre", [1.0, 0.985])
+def test_the_fire_decision_expects_the_motor_it_is_centred_on(centre):
+    """``trajectory.fire_motor_scale``: the expected cost of a fire instant weighs the plans of motors at the centre
+    times ``1 - sqrt(3) sigma``, ``1`` and ``1 + sqrt(3) sigma`` (Gauss-Hermite, weights 1/6, 2/3, 1/6), the
+    centre 1 by default; what it returns is that weighted sum of each outcome's saturated cost."""
+    from vtvl_guidance.mission import Guidance, NavEstimate, _saturated
+
+    m = GuidanceModel.from_config(_vehicle(), CONFIG_DIR)
+    c = GuidanceConfig()
+    c = replace(c, trajectory=replace(c.trajectory, fire_motor_scale=centre, ignition_delay_scatter_s=0.0))
+    g = Guidance(m, c)
+    seen = []
+
+    def cost(t_now, t_fire, nav, axis, scale, delay_error_s=0.0, slew=False):
+        seen.append(scale)
+        return 10.0 * (scale - 0.97) ** 2  # any cost of the motor
+
+    g._cost = cost
+    up = np.array([1.0, 0.0, 0.0, 0.0])
+    nav = NavEstimate(7.6, np.array([0.0, 0.0, 21.0]), np.array([0.0, 0.0, -11.0]), up, np.zeros(3))
+    e = g._expected_cost(7.6, 7.6, nav, np.array([0.0, 0.0, 1.0]))
+    k = math.sqrt(3.0) * c.trajectory.motor_scatter_sigma
+    expected = [centre * (1.0 - k), centre, centre * (1.0 + k)]
+    np.testing.assert_allclose(seen, expected, rtol=1e-12)
+    w = [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0]
+    assert e == pytest.approx(sum(wi * _saturated(cost(0, 0, 0, 0, si), c.trajectory) for wi, si in zip(w, expected)))
+
+
 def test_each_motor_outcome_of_the_fire_decision_saturates_at_a_failed_landing():
     """The expected cost's per-outcome loss: the plan's cost itself while small (a soft landing's td²), at most the
     cap past a failed landing however deep (a weak motor's ground penalty of thousands), and still increasing there

@@ -102,7 +102,7 @@ class TrajectorySection:
         "largest tilt over the upright end of the burn (more leaves it authority over the horizontal velocity)",
     )
     aim_height_m: float = spec(
-        0.025, "m", 0.0, 2.0, "feet above the ground at burnout (the fall after it: 0.70 m/s from 2.5 cm)"
+        0.03, "m", 0.0, 2.0, "feet above the ground at burnout (the fall after it: 0.77 m/s from 3 cm)"
     )
     pad_weight_1_s2: float = spec(
         0.035,
@@ -128,12 +128,13 @@ class TrajectorySection:
     cone_rate_rad_s: float = spec(2.0, "rad/s", 0.1, 20.0, "azimuth rate of the coning that realises a relaxed thrust")
     lead_s: float = spec(0.1, "s", 0.0, 1.0, "the coning azimuth is commanded this far ahead (actuator and loop lag)")
     cone_hold_ticks: int = spec(
-        0,
+        3,
         "-",
         0,
         50,
         "a running cone goes on (its azimuth sweeping toward the mean's) through up to this many ticks of a tight"
-        " plan before it turns into a plain tilt (0: at once; a plan alternating between the two flips the command)",
+        " plan before it turns into a plain tilt (0: at once, and a plan alternating between the two flips the"
+        " command; 3: 259 of 300 dispersed runs land against 245, docs/guidance.md)",
     )
     return_rate_rad_s: float = spec(
         0.0,
@@ -272,6 +273,14 @@ class TrajectorySection:
     )
     motor_scatter_sigma: float = spec(
         0.02, "-", 0.0, 0.2, "std of the landing motor's impulse (for the expected cost of a fire instant)"
+    )
+    fire_motor_scale: float = spec(
+        1.0,
+        "-",
+        0.8,
+        1.2,
+        "the motor the fire decision's expected cost is centred on, over the nominal (below 1: a hedge toward a weak"
+        " motor, fired earlier; the burn's plans read the motor itself)",
     )
     ignition_delay_scatter_s: float = spec(
         0.0, "s", 0.0, 0.5, "half-range of the landing motor's ignition delay about nominal (expected cost; 0: off)"

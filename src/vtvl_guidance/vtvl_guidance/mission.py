@@ -403,14 +403,20 @@ class Guidance:
 
     def _expected_cost(self, t_now: float, t_fire: float, nav: NavEstimate, axis: np.ndarray) -> float:
         """Expected cost over the motor's impulse (normal, σ: 3-point Gauss-Hermite) and its ignition delay
-        (uniform ±δ: 3-point Gauss-Legendre), neither known before the motor burns; each outcome's cost saturates
-        at ``expected_cost_cap`` (:func:`_saturated`)."""
+        (uniform ±δ: 3-point Gauss-Legendre), neither known before the motor burns (the impulse centred on
+        ``fire_motor_scale`` times the nominal); each outcome's cost saturates at ``expected_cost_cap``
+        (:func:`_saturated`)."""
         c = self.cfg.trajectory
         sig, dl = c.motor_scatter_sigma, c.ignition_delay_scatter_s
         scales = _GH if sig > 0.0 else ((0.0, 1.0),)
         delays = _GL if dl > 0.0 else ((0.0, 1.0),)
         return sum(
-            ws * wd * _saturated(self._cost(t_now, t_fire, nav, axis, 1.0 + ks * sig, kd * dl, slew=c.slew_fire), c)
+            ws
+            * wd
+            * _saturated(
+                self._cost(t_now, t_fire, nav, axis, c.fire_motor_scale * (1.0 + ks * sig), kd * dl, slew=c.slew_fire),
+                c,
+            )
             for ks, ws in scales
             for kd, wd in delays
         )
