@@ -53,9 +53,8 @@ class Capture:
     verdict: str
     t_fire_s: float
     tick_s: float
-    realiser_cfg: tuple[
-        float, ...
-    ]  # the flight's realiser: (cone rate, tight_tol, lead_s, tilt rate, return rate, hold)
+    # the flight's realiser: (cone rate, tight_tol, lead_s, tilt rate, return rate, hold ticks)
+    realiser_cfg: tuple[float, ...]
     calls: list[dict[str, Any]] = field(default_factory=list)
     t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))  # tick ends
     thrust_dir_n: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # over the tick ending at t_s
