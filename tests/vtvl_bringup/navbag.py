@@ -32,6 +32,7 @@ TOPICS = {
     "/clock": "rosgraph_msgs/msg/Clock",
     "/imu": "sensor_msgs/msg/Imu",
     "/baro": "sensor_msgs/msg/FluidPressure",
+    "/range": "sensor_msgs/msg/Range",
     "/gnss/fix": "sensor_msgs/msg/NavSatFix",
     "/gnss/vel": "geometry_msgs/msg/TwistWithCovarianceStamped",
     "/truth/odom": "nav_msgs/msg/Odometry",
@@ -58,6 +59,8 @@ def sim_messages(sc: C.Scenario, seed: int):
             msgs.append(("/imu", cv.imu_msg(cv.ns_from_s(t), gyro, accel, 1e-6, 1e-3)))
         for t, p in out.baro:
             msgs.append(("/baro", cv.baro_msg(cv.ns_from_s(t), p, 4.0)))
+        for t, r in out.range:
+            msgs.append(("/range", cv.range_msg(cv.ns_from_s(t), r, vehicle.rangefinder)))
         for fix in out.gnss:
             t_fix = cv.ns_from_s(fix.t_s)
             lat, lon, alt = enu_to_geodetic(fix.p_n, a.latitude_rad, g.pad_longitude_rad, a.pad_altitude_m)
@@ -89,6 +92,8 @@ def node_ticks(msg_stream, nav):
             asm.add_imu(*cv.imu_arrays(m))
         elif topic == "/baro":
             asm.add_baro(cv.stamp_ns(m.header.stamp), m.fluid_pressure)
+        elif topic == "/range" and nav.range.enabled:
+            asm.add_range(cv.stamp_ns(m.header.stamp), float(m.range))
         elif topic in ("/gnss/fix", "/gnss/vel") and nav.gnss.enabled:
             sync.add(topic.rsplit("/", 1)[1], cv.stamp_ns(m.header.stamp), m)
         elif topic == "/vehicle/events":

@@ -35,6 +35,7 @@ def _assert_same_ticks(a, b):
             np.testing.assert_array_equal(s.gyro_rad_s, r.gyro_rad_s)
             np.testing.assert_array_equal(s.accel_m_s2, r.accel_m_s2)
         assert [(s.t_s, s.pressure_pa) for s in x.baro] == [(s.t_s, s.pressure_pa) for s in y.baro]
+        assert [(s.t_s, s.range_m) for s in x.range] == [(s.t_s, s.range_m) for s in y.range]
         assert [s.t_s for s in x.gnss] == [s.t_s for s in y.gnss]
         for s, r in zip(x.gnss, y.gnss):
             for f in ("p_n", "p_cov", "v_n", "v_cov"):
@@ -49,6 +50,7 @@ def test_replay_builds_the_nodes_ticks_in_any_arrival_order(gnss_flight, tmp_pat
     _sc, ticks, _vehicle, nav = gnss_flight
     ref = node_ticks(_flat(ticks), nav)
     assert sum(len(t.gnss) for t in ref) >= 8  # GNSS fixes did reach the ticks
+    assert sum(len(t.range) for t in ref) >= 100  # and the rangefinder's readings
     bag = write_bag(tmp_path / "run", ticks, nav)
     cfg, source = NE.bag_nav_config(bag)
     assert cfg == nav and source.endswith("params.yaml")

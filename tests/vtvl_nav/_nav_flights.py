@@ -12,7 +12,7 @@ import numpy as np
 from vtvl_bringup.launch.nav_tuning import nav_config
 from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_nav.config import NavConfig
-from vtvl_nav.interface import BaroSample, GnssSample, ImuSample, Tick
+from vtvl_nav.interface import BaroSample, GnssSample, ImuSample, RangeSample, Tick
 from vtvl_sim.plant import Plant
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "src" / "vtvl_bringup" / "config"
@@ -28,6 +28,7 @@ class Flight:
     events: dict[str, float]
     gyro_bias_b: np.ndarray
     accel_bias_b: np.ndarray
+    cg_from_tail_m: np.ndarray  # (K,) truth
 
 
 def nav_config_for(vcfg: VehicleConfig, **overrides) -> NavConfig:
@@ -40,15 +41,17 @@ def moment_profile(t: float) -> np.ndarray:
     return np.array([0.004 * math.sin(2 * math.pi * 1.3 * t), -0.003 * math.sin(2 * math.pi * 0.7 * t), 0.0])
 
 
-def fly(seed: int = 0, vcfg: VehicleConfig | None = None, moment=None) -> Flight:
+def fly(seed: int = 0, vcfg: VehicleConfig | None = None, moment=None, fire_at_s: float | None = None) -> Flight:
+    """A flight without control (``moment``: an open-loop moment profile), the landing motor fired at
+    ``fire_at_s`` if given."""
     vcfg = vcfg or VehicleConfig()
     plant = Plant.from_config(vcfg, CONFIG_DIR, seed)
     out = plant.initial_output()
-    ticks, ts, ps, vs, qs, events = [], [], [], [], [], {}
+    ticks, ts, ps, vs, qs, cgs, events = [], [], [], [], [], [], {}
     while True:
         t = out.t_s
         u = moment(t) if moment is not None else np.zeros(3)
-        out = plant.step(u, False)
+        out = plant.step(u, fire_at_s is not None and t >= fire_at_s)
         ticks.append(
             Tick(
                 out.t_s,
@@ -58,6 +61,7 @@ def fly(seed: int = 0, vcfg: VehicleConfig | None = None, moment=None) -> Flight
                     GnssSample(s.t_s, s.p_n, plant.gnss_model.position_cov_n, s.v_n, plant.gnss_model.velocity_cov_n)
                     for s in out.gnss
                 ],
+                [RangeSample(s.t_s, float(np.float32(s.range_m))) for s in out.range],
             )
         )
         tr = out.truth
@@ -65,6 +69,7 @@ def fly(seed: int = 0, vcfg: VehicleConfig | None = None, moment=None) -> Flight
         ps.append(tr.p_n)
         vs.append(tr.v_n)
         qs.append(tr.q_nb)
+        cgs.append(tr.cg_from_tail_m)
         for e in out.events:
             events.setdefault(e.name, e.t_s)
         if out.done:
@@ -78,6 +83,7 @@ def fly(seed: int = 0, vcfg: VehicleConfig | None = None, moment=None) -> Flight
         events,
         plant.imu_model.gyro_bias_b.copy(),
         plant.imu_model.accel_bias_b.copy(),
+        np.array(cgs),
     )
 
 

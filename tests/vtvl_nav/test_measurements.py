@@ -1,5 +1,5 @@
 """Measurement models shared by the filters: barometer (eq. 86), its derivative and inverse, GNSS Jacobians,
-IMU process-noise densities."""
+the rangefinder's slant range and Jacobian, IMU process-noise densities."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import pytest
 from scipy.stats import chi2
 
 from vtvl_common.quaternion import exp_rotvec
+from vtvl_common.ranging import BEAM_DOWN_B
 from vtvl_nav.config import NavImuConfig
 from vtvl_nav.measurements import (
     H_POS,
@@ -16,6 +17,7 @@ from vtvl_nav.measurements import (
     baro_height,
     baro_pressure,
     imu_noise_variances,
+    range_model,
     white_noise_psd,
 )
 from vtvl_nav.riekf import inject
@@ -71,6 +73,43 @@ def test_position_and_velocity_jacobians_match_finite_differences():
         Jv[:, i] = (xp[3:6] - xm[3:6]) / (2 * h)
     np.testing.assert_allclose(Jp, H_POS, atol=1e-8)
     np.testing.assert_allclose(Jv, H_VEL, atol=1e-8)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_range_jacobian_matches_finite_differences_of_the_error_injection(seed):
+    """``∂ρ/∂δx`` against central differences of ``ρ(x ⊕ δx)`` (the n-frame attitude error of eq. 91), at tilts
+    up to ~35° and a sensor off the centre line; a wrong sign or frame of the attitude columns fails here."""
+    rng = np.random.default_rng(seed)
+    x = np.zeros(16)
+    x[0:3] = [rng.normal() * 3, rng.normal() * 3, rng.uniform(0.5, 10.0)]
+    x[3:6] = rng.normal(size=3)
+    tilt = rng.normal(size=2) * 0.3
+    x[6:10] = exp_rotvec(np.array([tilt[0], tilt[1], rng.uniform(-3, 3)]))
+    lever = np.array([0.03, -0.05, -0.17]) + rng.normal(size=3) * 0.02
+    rho, H = range_model(x[0:3], x[6:10], lever, BEAM_DOWN_B)
+    assert H.shape == (1, 15) and np.isfinite(rho)
+    h = 1e-6
+    J = np.zeros(15)
+    for i in range(15):
+        d = np.zeros(15)
+        d[i] = h
+        xp, xm = inject(x, d), inject(x, -d)
+        rp = range_model(xp[0:3], xp[6:10], lever, BEAM_DOWN_B)[0]
+        rm = range_model(xm[0:3], xm[6:10], lever, BEAM_DOWN_B)[0]
+        J[i] = (rp - rm) / (2 * h)
+    np.testing.assert_allclose(H[0], J, atol=1e-7)
+    assert np.all(H[0, 3:6] == 0.0) and np.all(H[0, 9:] == 0.0)  # no velocity or bias dependence
+    assert H[0, 2] >= 1.0  # 1/cos(tilt): a higher estimate predicts a longer range
+
+
+def test_range_upright_is_height_plus_lever_and_upside_down_is_unusable():
+    up = np.array([1.0, 0.0, 0.0, 0.0])
+    rho, H = range_model(np.array([0.0, 0.0, 2.0]), up, np.array([0.0, 0.05, -0.17]), BEAM_DOWN_B)
+    assert rho == pytest.approx(1.83)
+    np.testing.assert_allclose(H[0, 0:3], [0.0, 0.0, 1.0])
+    flipped = exp_rotvec(np.array([3.0, 0.0, 0.0]))
+    rho, H = range_model(np.array([0.0, 0.0, 2.0]), flipped, np.zeros(3), BEAM_DOWN_B)
+    assert rho == np.inf and not H.any()
 
 
 def test_white_noise_psd_gives_the_variance_of_integrated_samples():

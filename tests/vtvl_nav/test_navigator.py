@@ -46,6 +46,12 @@ def _saturated_samples(ticks) -> int:
     return sum(bool(np.any(np.abs(s.accel_m_s2) >= r)) for tk in ticks for s in tk.imu)
 
 
+def _no_return_samples(ticks) -> int:
+    """Rangefinder readings of the data without a return (above its range, or tilted past its incidence
+    limit): all in flight, where the navigator must count each as ``range_no_return``."""
+    return sum(math.isinf(s.range_m) for tk in ticks for s in tk.range)
+
+
 def _tick_index(flight, t):
     return int(np.searchsorted(flight.t_s, t))
 
@@ -69,9 +75,10 @@ def test_default_flight_meets_the_accuracy_targets_with_a_healthy_covariance():
     assert np.sqrt(np.mean(e[:, 2] ** 2)) <= 0.5
     assert np.sqrt(np.mean(e[:, 5] ** 2)) <= 0.3
     # clean data: nothing rejected or gated; the only samples counted are those the flight itself saturates
-    # (the ballistic flight strikes the ground at ~20 m/s)
+    # (the ballistic flight strikes the ground at ~20 m/s) and the rangefinder's readings without a return
     c = dict(states[-1].counters)
     assert c.pop("imu_clipped") == _saturated_samples(fl.ticks)
+    assert c.pop("range_no_return") == _no_return_samples(fl.ticks) > 0
     assert sum(c.values()) == 0
 
 

@@ -36,7 +36,7 @@ def test_ticks_release_in_order_only_when_complete():
     a.announce(20_000_000)
     _feed_tick(a, 1, cfg, baro=False)
     assert a.ready() == []  # the baro sample stamped t_1 is still missing
-    assert a.waiting_for() == (20_000_000, {"imu": 0, "baro": 1, "gnss": 0})
+    assert a.waiting_for() == (20_000_000, {"imu": 0, "baro": 1, "gnss": 0, "range": 0})
     a.add_baro(20_000_000, 101300.0)
     (t1,) = a.ready()
     assert [s.t_s for s in t1.imu] == [0.005, 0.01, 0.015, 0.02] and t1.baro[0].pressure_pa == 101300.0
@@ -102,7 +102,7 @@ def test_a_silent_sensor_costs_one_forced_tick_then_is_not_awaited_until_it_is_b
     # the IMU dies: tick 2 gets only its baro sample and has to be forced once ...
     a.announce(40_000_000)
     a.add_baro(40_000_000, 101325.0)
-    assert a.ready() == [] and a.waiting_for() == (40_000_000, {"imu": 4, "baro": 0, "gnss": 0})
+    assert a.ready() == [] and a.waiting_for() == (40_000_000, {"imu": 4, "baro": 0, "gnss": 0, "range": 0})
     assert a.force().t_s == 0.04 and a.lost == {"imu"}
     # ... after which ticks with only baro complete at once
     a.announce(60_000_000)

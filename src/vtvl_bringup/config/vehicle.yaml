@@ -71,6 +71,16 @@ vtvl_sim:
       vertical_std_m: 3.0                            # [m] [0, 100]: vertical position white noise std
       velocity_std_m_s: 0.1                          # [m/s] [0, 10]: velocity white noise std per axis
       pad_longitude_rad: 0.0                         # [rad] [-3.14159, 3.14159]: pad longitude (the fix is reported in WGS-84)
+    rangefinder:
+      enabled: true                                  # [-]: carry a downward rangefinder (/range)
+      rate_hz: 50.0                                  # [Hz] [1, 1000]: sample rate
+      noise_std_m: 0.02                              # [m] [0, 1]: white noise standard deviation per sample
+      min_range_m: 0.05                              # [m] [0, 10]: shortest range measured (closer reads -inf)
+      max_range_m: 12.0                              # [m] [0.1, 200]: longest range measured (farther reads +inf)
+      max_incidence_rad: 0.6                         # [rad] [0, 1.5]: largest beam angle from the vertical that still returns (beyond: +inf)
+      field_of_view_rad: 0.035                       # [rad] [0, 1]: beam divergence, reported in the message
+      mount_from_tail_m: 0.08                        # [m] [-0.5, 10]: height of the sensor above the tail, along the body z
+      mount_xy_m: [0.0, 0.05]                        # [m] [-1, 1]: offset of the sensor from the centre line, body x and y
     atmosphere:
       pad_altitude_m: 0.0                            # [m] [-400, 5000]: geopotential altitude of the pad above sea level
       sea_level_pressure_pa: 101325.0                # [Pa] [80000, 110000]: ISA sea-level pressure

@@ -6,7 +6,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["ImuSample", "BaroSample"]
+__all__ = ["ImuSample", "BaroSample", "RangeSample"]
 
 
 class ImuSample(NamedTuple):
@@ -22,3 +22,11 @@ class BaroSample(NamedTuple):
 
     t_s: float
     pressure_pa: float
+
+
+class RangeSample(NamedTuple):
+    """One rangefinder sample: time s, slant range m along the beam (``+inf``: no return, ``-inf``: closer
+    than the sensor's minimum range, REP 117)."""
+
+    t_s: float
+    range_m: float

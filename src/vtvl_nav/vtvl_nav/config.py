@@ -52,6 +52,48 @@ class NavGnssConfig:
     gate_chi2: float = spec(25.0, "-", 1.0, 1e6, "innovation gate per 3-dof update")
 
 
+LEVER_KNOTS = 9
+"""Knots of the rangefinder lever arm's schedules (:class:`NavRangeConfig`)."""
+
+
+@dataclass(frozen=True)
+class NavRangeConfig:
+    """Optional downward rangefinder: slant range to the flat ground along the body's -z axis."""
+
+    enabled: bool = spec(False, "", doc="use /range")
+    rate_hz: float = spec(50.0, "Hz", 1.0, 1000.0, "expected rangefinder sample rate")
+    noise_std_m: float = spec(0.02, "m", 1e-4, 10.0, "white noise per sample")
+    lever_arm_b_m: tuple = spec(
+        (0.0, 0.05, -0.17), "m", -5.0, 5.0, "sensor position relative to the centre of mass, body x, y, z"
+    )
+    gate_chi2: float = spec(16.0, "-", 1.0, 1e6, "innovation gate: reject when NIS exceeds this (1 dof)")
+    ascent_lever_dz_m: tuple = spec(
+        (0.0,) * LEVER_KNOTS,
+        "m",
+        -1.0,
+        1.0,
+        f"lever arm's z shift as the ascent motor burns (the centre of mass moves): {LEVER_KNOTS} knots evenly over "
+        "ascent_span_s from the detected liftoff, linear between them, the last held (the coast)",
+    )
+    ascent_span_s: float = spec(1.0, "s", 1e-3, 100.0, "time the ascent knots span")
+    landing_lever_dz_m: tuple = spec(
+        (0.0,) * LEVER_KNOTS,
+        "m",
+        -1.0,
+        1.0,
+        f"lever arm's z shift as the landing motor burns: {LEVER_KNOTS} knots evenly over landing_span_s from the "
+        "detected landing thrust, the last held",
+    )
+    landing_span_s: float = spec(1.0, "s", 1e-3, 100.0, "time the landing knots span")
+    landing_thrust_accel_m_s2: float = spec(
+        6.0,
+        "m/s^2",
+        0.1,
+        1000.0,
+        "landing thrust detected when |f| exceeds this for pad.liftoff_samples samples, after the ascent span",
+    )
+
+
 @dataclass(frozen=True)
 class NavSiteConfig:
     """The pad: ISA reference for the barometer, latitude for the earth rate, initial heading."""
@@ -92,6 +134,7 @@ class NavConfig:
     imu: NavImuConfig = field(default_factory=NavImuConfig)
     baro: NavBaroConfig = field(default_factory=NavBaroConfig)
     gnss: NavGnssConfig = field(default_factory=NavGnssConfig)
+    range: NavRangeConfig = field(default_factory=NavRangeConfig)
     site: NavSiteConfig = field(default_factory=NavSiteConfig)
     pad: NavPadConfig = field(default_factory=NavPadConfig)
     lockstep: NavLockstepConfig = field(default_factory=NavLockstepConfig)

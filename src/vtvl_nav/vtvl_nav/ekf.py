@@ -39,10 +39,11 @@ from numba import njit
 
 from vtvl_common.earth import G0_M_S2, earth_rate_n
 from vtvl_common.quaternion import log_rotvec, mul
+from vtvl_common.ranging import BEAM_DOWN_B
 
 from .config import NavConfig
 from .interface import ERR, UpdateResult
-from .measurements import baro_dpdz, baro_pressure, imu_noise_variances
+from .measurements import baro_dpdz, baro_pressure, imu_noise_variances, range_model
 
 __all__ = [
     "IX",
@@ -491,6 +492,16 @@ class QuaternionEKF:
         H = np.zeros((1, NX))
         H[0, 2] = baro_dpdz(z, *self._baro_ref)
         return float(baro_pressure(z, *self._baro_ref)), H
+
+    def update_range(self, range_m: float, variance_m2: float, lever_b: np.ndarray, gate_chi2: float) -> UpdateResult:
+        """Rangefinder update: ``h(x) = ρ(p, q)`` (:func:`~vtvl_nav.measurements.range_model`), its Jacobian
+        taken to this filter's state through the common coordinates, ``H = H_common T`` (:func:`common_map`)."""
+        q = self.x[IX.Q] / np.linalg.norm(self.x[IX.Q])
+        rho, Hc = range_model(self.x[IX.P], q, lever_b, BEAM_DOWN_B)
+        if not math.isfinite(rho):
+            return UpdateResult(float("nan"), False)
+        y = np.array([float(range_m) - rho])
+        return self._update(y, Hc @ common_map(q), np.array([[float(variance_m2)]]), gate_chi2)
 
     def update_position(self, p_n: np.ndarray, cov: np.ndarray, gate_chi2: float) -> UpdateResult:
         """Position update ``h(x) = p^n``, ``H = [I3, 0]`` (GNSS, or the pad position); ``cov`` in m²."""

@@ -20,9 +20,19 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from vtvl_common.samples import BaroSample, ImuSample
+from vtvl_common.samples import BaroSample, ImuSample, RangeSample
 
-__all__ = ["ERR", "ImuSample", "BaroSample", "GnssSample", "Tick", "NavState", "FilterCore", "UpdateResult"]
+__all__ = [
+    "ERR",
+    "ImuSample",
+    "BaroSample",
+    "RangeSample",
+    "GnssSample",
+    "Tick",
+    "NavState",
+    "FilterCore",
+    "UpdateResult",
+]
 
 
 class _ErrLayout:
@@ -52,12 +62,14 @@ class GnssSample(NamedTuple):
 
 @dataclass
 class Tick:
-    """The inputs of one lockstep tick: its time and the samples stamped in (t_{k-1}, t_k]."""
+    """The inputs of one lockstep tick: its time and the samples stamped in (t_{k-1}, t_k] (GNSS fixes: those
+    published in it)."""
 
     t_s: float
     imu: list[ImuSample] = field(default_factory=list)
     baro: list[BaroSample] = field(default_factory=list)
     gnss: list[GnssSample] = field(default_factory=list)
+    range: list[RangeSample] = field(default_factory=list)
 
 
 @dataclass
@@ -112,6 +124,11 @@ class FilterCore(Protocol):
 
     def update_baro(self, pressure_pa: float, variance_pa2: float, gate_chi2: float) -> UpdateResult:
         """Barometer update, eq. 86 (Joseph form); skipped when NIS > gate."""
+
+    def update_range(self, range_m: float, variance_m2: float, lever_b: np.ndarray, gate_chi2: float) -> UpdateResult:
+        """Rangefinder update: slant range to the ground z = 0 along the body's -z axis from a sensor ``lever_b``
+        (m, body) from the CG (:func:`vtvl_nav.measurements.range_model`). Needed only when the rangefinder is
+        enabled in the nav configuration (the Navigator says so at construction if a core lacks it)."""
 
     def update_position(self, p_n: np.ndarray, cov: np.ndarray, gate_chi2: float) -> UpdateResult:
         """Position update (GNSS, or the pad position while on the pad)."""

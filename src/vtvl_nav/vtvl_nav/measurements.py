@@ -18,6 +18,14 @@ GNSS (and the pad pseudo-measurements): position and velocity are observed direc
 ``h_p(x) = p_n``, ``h_v(x) = v_n``; their Jacobians with respect to ``δp`` / ``δv`` are identities
 (:data:`H_POS`, :data:`H_VEL`, 3x15 in the common error coordinates :data:`vtvl_nav.interface.ERR`).
 
+Rangefinder (slant range to the flat ground z = 0 along a body-fixed beam ``d`` from a sensor at ``r`` from
+the centre of mass, :func:`vtvl_common.ranging.slant_range`):
+
+* :func:`range_model` ``(p_n, q_nb, lever_b, beam_b) -> (ρ, H)``: ``ρ = N / c`` with the sensor's height
+  ``N = p_z + e_zᵀ R r`` and the beam's cosine ``c = -e_zᵀ R d``. With the n-frame attitude error
+  ``R_true = Exp(δθ) R``, ``δ(e_zᵀ R a) = δθᵀ (R a × e_z)``, so ``∂ρ/∂δp = [0, 0, 1/c]`` and
+  ``∂ρ/∂δθ = (R r × e_z)/c + N (R d × e_z)/c²``; the other columns are zero.
+
 IMU process noise (white noise per sample -> continuous PSD -> discrete covariance over the TRUE dt):
 
 * :func:`white_noise_psd` ``(std_per_sample, rate_hz) -> psd``: a sample of std ``σ`` taken every
@@ -45,6 +53,8 @@ from vtvl_common.atmosphere import (
     isa_pressure,
     isa_temperature,
 )
+from vtvl_common.quaternion import to_rotmat
+from vtvl_common.ranging import slant_range
 
 __all__ = [
     "baro_pressure",
@@ -52,6 +62,7 @@ __all__ = [
     "baro_height",
     "H_POS",
     "H_VEL",
+    "range_model",
     "white_noise_psd",
     "imu_noise_variances",
 ]
@@ -133,6 +144,41 @@ def baro_height(p_pa: float, pad_altitude_m: float, p0_pa: float, t0_k: float) -
     else:
         h = H_TROPOPAUSE_M - R_AIR_J_KG_K * t11 / G0_M_S2 * math.log(p_pa / p11)
     return h - pad_altitude_m
+
+
+def range_model(p_n: np.ndarray, q_nb: np.ndarray, lever_b: np.ndarray, beam_b: np.ndarray) -> tuple[float, np.ndarray]:
+    """Rangefinder measurement model and its Jacobian in the common error coordinates (module docstring).
+
+    Parameters
+    ----------
+    p_n : np.ndarray, shape (3,)
+        Estimated CG position, m, n.
+    q_nb : np.ndarray, shape (4,)
+        Estimated attitude, body -> n.
+    lever_b : np.ndarray, shape (3,)
+        Sensor position relative to the CG, m, body.
+    beam_b : np.ndarray, shape (3,)
+        Unit beam direction, body.
+
+    Returns
+    -------
+    range_m : float
+        Predicted slant range, m (``inf`` when the beam does not point down).
+    H : np.ndarray, shape (1, 15)
+        ``∂ρ/∂δx`` (zero when the beam does not point down).
+    """
+    rho, c = slant_range(p_n, q_nb, lever_b, beam_b)
+    H = np.zeros((1, 15))
+    if not c > 0.0:
+        return rho, H
+    R = to_rotmat(np.ascontiguousarray(q_nb, dtype=np.float64))
+    ez = np.array([0.0, 0.0, 1.0])
+    n_h = rho * c  # the sensor's height
+    H[0, 2] = 1.0 / c
+    H[0, 6:9] = np.cross(R @ np.asarray(lever_b, dtype=np.float64), ez) / c + n_h * np.cross(
+        R @ np.asarray(beam_b, dtype=np.float64), ez
+    ) / (c * c)
+    return rho, H
 
 
 def white_noise_psd(std_per_sample: float, rate_hz: float) -> float:

@@ -1,8 +1,8 @@
 """The Navigator: what every filter core needs around it (ROS-free; docs/navigation.md, "Navigator").
 
 ``Navigator(cfg, core).step(tick) -> NavState`` once per lockstep tick, by the node and by the replay
-evaluation alike. Per tick the IMU and barometer samples are processed in time order (an IMU sample before
-a barometer sample of the same stamp), GNSS fixes after them:
+evaluation alike. Per tick the IMU, barometer and rangefinder samples are processed in time order (of the same
+stamp: IMU, then barometer, then rangefinder), GNSS fixes after them:
 
 * sample checks: NaN/Inf samples are dropped without touching the state (``imu_nonfinite``,
   ``baro_nonfinite``, ``gnss_nonfinite``); IMU samples with an accelerometer axis at or beyond the range
@@ -27,7 +27,14 @@ a barometer sample of the same stamp), GNSS fixes after them:
   from the accelerometer (``|f| > g + pad.liftoff_accel_margin_m_s2`` for ``pad.liftoff_samples``
   consecutive samples), then mode ``"flight"``;
 * barometer χ² gate (``baro_gated``; after :data:`BARO_FORCE_AFTER` consecutive gated samples the next
-  one is applied without the gate, ``baro_forced``, so a filter that has drifted can recover); GNSS fixes
+  one is applied without the gate, ``baro_forced``, so a filter that has drifted can recover);
+* rangefinder (if ``cfg.range.enabled``), in flight only (on the pad the barometer and the pad
+  pseudo-measurements hold the height; the rangefinder's lever arm is that of the landing CG): readings of
+  ``±inf`` (no return, too close) are skipped and counted (``range_no_return``), NaN readings dropped
+  (``range_nonfinite``); a χ² gate (``range_gated``) with the barometer's recovery rule (``range_forced``); the
+  sensor's lever arm follows the centre of mass as the motors burn (:meth:`Navigator.range_lever_b`: schedules
+  from the detected liftoff and the detected landing thrust);
+  GNSS fixes
   (if ``cfg.gnss.enabled``) with their latency compensated from a short history of the nominal state
   (``gnss_gated``, ``gnss_stale``).
 """
@@ -55,7 +62,8 @@ PAD_HEADING_STD_RAD = 1.0e-3
 gyros). A candidate for ``NavSiteConfig``; kept here until the schema has it."""
 
 BARO_FORCE_AFTER = 25
-"""Consecutive gated barometer samples (0.5 s at 50 Hz) after which one is applied without the gate."""
+"""Consecutive gated barometer (or rangefinder) samples (0.5 s at 50 Hz) after which one is applied without the
+gate."""
 
 _PAD_Z_VAR_M2 = 1.0e4
 """Variance given to the vertical component of the pad-position pseudo-measurement (no information: the
@@ -79,6 +87,10 @@ COUNTER_NAMES = (
     "gnss_nonfinite",
     "gnss_gated",
     "gnss_stale",
+    "range_nonfinite",
+    "range_no_return",
+    "range_gated",
+    "range_forced",
     "degraded_ticks",
 )
 
@@ -177,6 +189,11 @@ def _imu_check(gyro, accel, accel_range):
     return finite, clipped, math.sqrt(s)
 
 
+def _schedule(knots: tuple, span_s: float, t_s: float) -> float:
+    """Linear interpolation of ``knots`` spaced evenly over ``[0, span_s]`` at ``t_s`` (the ends held)."""
+    return float(np.interp(t_s, np.linspace(0.0, span_s, len(knots)), knots))
+
+
 class Navigator:
     """Sample checks, gaps, alignment, ZUPT, liftoff detection, gating and degraded mode around a core.
 
@@ -200,6 +217,10 @@ class Navigator:
         Rejected, clipped, gated samples and gaps by kind (:data:`COUNTER_NAMES`).
     liftoff_t_s : float or None
         Stamp of the first IMU sample of the run that declared liftoff, s.
+    landing_thrust_t_s : float or None
+        Stamp of the first IMU sample of the run that detected the landing motor's thrust (``|f| >
+        range.landing_thrust_accel_m_s2`` for ``pad.liftoff_samples`` samples, looked for after the ascent span), s:
+        where the rangefinder's lever-arm schedule switches to the landing motor's.
     """
 
     def __init__(self, cfg: NavConfig, core: FilterCore, *, propagate_output: bool = True):
@@ -209,12 +230,24 @@ class Navigator:
         self.mode = "aligning"
         self.counters: dict[str, int] = dict.fromkeys(COUNTER_NAMES, 0)
         self.liftoff_t_s: float | None = None
+        self.landing_thrust_t_s: float | None = None
         self.initialized = False
         self._g = G0_M_S2
         self._earth_n = earth_rate_n(cfg.site.latitude_rad)
         self._lift_thr = G0_M_S2 + cfg.pad.liftoff_accel_margin_m_s2
         self._gap_dt = 1.5 / cfg.imu.rate_hz
         self._baro_var = cfg.baro.noise_std_pa**2
+        self._range_var = cfg.range.noise_std_m**2
+        self._lever_b = np.asarray(cfg.range.lever_arm_b_m, dtype=np.float64)
+        self._range_gated_run = 0
+        self._ascent_t0: float | None = None  # the ascent lever schedule's origin (None: a start in the air)
+        self._landing_run = 0
+        self._landing_run_t = 0.0
+        if cfg.range.enabled and not callable(getattr(core, "update_range", None)):
+            raise ValueError(
+                f"range.enabled is set but the filter core {getattr(core, 'name', type(core).__name__)!r} has no "
+                "update_range(range_m, variance_m2, lever_b, gate_chi2); disable range.enabled or add it"
+            )
         s = cfg.site
         self._baro_ref = (float(s.pad_altitude_m), float(s.sea_level_pressure_pa), float(s.sea_level_temperature_k))
         # alignment accumulators
@@ -250,6 +283,7 @@ class Navigator:
         self.initialized = True
         self.mode = "flight"
         self.liftoff_t_s = float(t_s)
+        self._ascent_t0 = None  # no ascent burn seen: the lever arm is the coast's until a landing thrust
         self._t_state = float(t_s)
         self._omega_b = np.zeros(3)
         self._remember()
@@ -271,6 +305,8 @@ class Navigator:
             coordinates, the mode and the counters.
         """
         events = [(float(s.t_s), 0, s) for s in tick.imu] + [(float(s.t_s), 1, s) for s in tick.baro]
+        if self.cfg.range.enabled:
+            events += [(float(s.t_s), 2, s) for s in tick.range]
         events.sort(key=lambda e: (e[0], e[1]))  # stable; NaN stamps are caught per sample
         n_imu = 0
         any_lift_sample = False
@@ -279,8 +315,10 @@ class Navigator:
                 used, above = self._on_imu(s)
                 n_imu += used
                 any_lift_sample |= above
-            else:
+            elif kind == 1:
                 self._on_baro(s)
+            else:
+                self._on_range(s)
         degraded = False
         if n_imu == 0 and self.initialized:
             degraded = True
@@ -327,6 +365,8 @@ class Navigator:
         else:
             self._lift_run = 0
         lifted = self.mode in ("aligning", "pad") and self._lift_run >= self.cfg.pad.liftoff_samples
+        if self.mode == "flight" and self.landing_thrust_t_s is None:
+            self._detect_landing_thrust(t, fnorm)
         if not self.initialized:
             if not above:
                 if self._t_align0 is None:
@@ -354,9 +394,40 @@ class Navigator:
             self._declare_liftoff()
         return 1, above
 
+    def _detect_landing_thrust(self, t: float, fnorm: float) -> None:
+        """The landing motor's thrust, from the accelerometer, once the ascent span is over (the rangefinder's
+        lever-arm schedule; ``pad.liftoff_samples`` consecutive samples above the threshold)."""
+        r = self.cfg.range
+        if self._ascent_t0 is not None and t - self._ascent_t0 <= r.ascent_span_s:
+            return
+        if fnorm > r.landing_thrust_accel_m_s2:
+            if self._landing_run == 0:
+                self._landing_run_t = t
+            self._landing_run += 1
+            if self._landing_run >= self.cfg.pad.liftoff_samples:
+                self.landing_thrust_t_s = self._landing_run_t
+        else:
+            self._landing_run = 0
+
+    def range_lever_b(self, t_s: float) -> np.ndarray:
+        """The rangefinder's lever arm at ``t_s`` (body axes, m): ``range.lever_arm_b_m`` with its z shifted by the
+        ascent schedule from the detected liftoff, held through the coast, then by the landing schedule from the
+        detected landing thrust (the centre of mass moves as the motors burn; docs/navigation.md)."""
+        r = self.cfg.range
+        if self.landing_thrust_t_s is not None and t_s >= self.landing_thrust_t_s:
+            dz = _schedule(r.landing_lever_dz_m, r.landing_span_s, t_s - self.landing_thrust_t_s)
+        elif self._ascent_t0 is not None:
+            dz = _schedule(r.ascent_lever_dz_m, r.ascent_span_s, t_s - self._ascent_t0)
+        else:
+            dz = float(r.ascent_lever_dz_m[-1])
+        lever = self._lever_b.copy()
+        lever[2] += dz
+        return lever
+
     def _declare_liftoff(self) -> None:
         self.mode = "flight"
         self.liftoff_t_s = self._lift_run_t
+        self._ascent_t0 = self._lift_run_t
 
     def _on_baro(self, s) -> None:
         t = float(s.t_s)
@@ -378,6 +449,31 @@ class Navigator:
             self._baro_gated_run += 1
         else:
             self._baro_gated_run = 0
+
+    def _on_range(self, s) -> None:
+        t = float(s.t_s)
+        r = float(s.range_m)
+        if math.isnan(r) or not math.isfinite(t):
+            self.counters["range_nonfinite"] += 1
+            return
+        if not (self.initialized and self.mode == "flight"):
+            return
+        if math.isinf(r):
+            self.counters["range_no_return"] += 1
+            return
+        forced = self._range_gated_run >= BARO_FORCE_AFTER
+        gate = math.inf if forced else self.cfg.range.gate_chi2
+        res = self.core.update_range(r, self._range_var, self.range_lever_b(t), gate)
+        if not math.isfinite(res.nis):  # the estimate's beam does not reach the ground: nothing to compare
+            self.counters["range_no_return"] += 1
+        elif forced:
+            self.counters["range_forced"] += 1
+            self._range_gated_run = 0
+        elif not res.accepted:
+            self.counters["range_gated"] += 1
+            self._range_gated_run += 1
+        else:
+            self._range_gated_run = 0
 
     def _on_gnss(self, s) -> None:
         t = float(s.t_s)

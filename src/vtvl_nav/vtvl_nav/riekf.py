@@ -25,10 +25,11 @@ from numba import njit
 
 from vtvl_common.earth import G0_M_S2, earth_rate_n
 from vtvl_common.quaternion import exp_rotvec, log_rotvec, mul, normalize, skew, to_rotmat
+from vtvl_common.ranging import BEAM_DOWN_B
 
 from .config import NavConfig
 from .interface import ERR, UpdateResult
-from .measurements import H_POS, H_VEL, baro_dpdz, baro_pressure, white_noise_psd
+from .measurements import H_POS, H_VEL, baro_dpdz, baro_pressure, range_model, white_noise_psd
 
 __all__ = [
     "RIEKF",
@@ -378,6 +379,17 @@ class RIEKF:
         self._H_baro[0, 2] = baro_dpdz(z, *self._baro_ref)
         self._R1[0, 0] = variance_pa2
         nis, ok = update_kernel(self.x, self.P, self._y1, self._H_baro, self._R1, float(gate_chi2))
+        return UpdateResult(float(nis), bool(ok))
+
+    def update_range(self, range_m: float, variance_m2: float, lever_b: np.ndarray, gate_chi2: float) -> UpdateResult:
+        """Rangefinder update: ``y = ρ_m - ρ(p, q)``, ``H = ∂ρ/∂δx`` (:func:`~vtvl_nav.measurements.range_model`;
+        the beam is the body's -z axis, the sensor ``lever_b`` m from the CG in body axes)."""
+        rho, H = range_model(self.x[XI.P], self.x[XI.Q], lever_b, BEAM_DOWN_B)
+        if not math.isfinite(rho):
+            return UpdateResult(math.nan, False)
+        self._y1[0] = float(range_m) - rho
+        self._R1[0, 0] = variance_m2
+        nis, ok = update_kernel(self.x, self.P, self._y1, H, self._R1, float(gate_chi2))
         return UpdateResult(float(nis), bool(ok))
 
     def update_position(self, p_n: np.ndarray, cov: np.ndarray, gate_chi2: float) -> UpdateResult:

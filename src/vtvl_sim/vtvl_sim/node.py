@@ -62,6 +62,8 @@ class SimNode(Node):
             g = self.cfg.gnss
             self.gnss_pos_cov = np.diag([g.horizontal_std_m**2, g.horizontal_std_m**2, g.vertical_std_m**2])
             self.gnss_vel_cov = np.eye(3) * g.velocity_std_m_s**2
+        if self.cfg.rangefinder.enabled:
+            self.pub["range"] = self.create_publisher(cv.Range, "/range", q)
         self.counts = {p.topic_name: 0 for p in self.pub.values()}
         inputs = [t.strip() for t in self.run_cfg.lockstep_inputs.split(",") if t.strip()]
         unknown = [t for t in inputs if t not in (CMD, MOTOR, NAV)]
@@ -111,6 +113,8 @@ class SimNode(Node):
             self._publish("imu", cv.imu_msg(cv.ns_from_s(t), gyro, accel, self.gyro_var, self.accel_var))
         for t, p in out.baro:
             self._publish("baro", cv.baro_msg(cv.ns_from_s(t), p, self.baro_var))
+        for t, r in out.range:
+            self._publish("range", cv.range_msg(cv.ns_from_s(t), r, self.cfg.rangefinder))
         for fix in getattr(out, "gnss", ()):
             t_fix = cv.ns_from_s(fix.t_s)
             a = self.cfg.atmosphere

@@ -12,10 +12,11 @@ GNSS fixes are measured at their grid instants and published ``gnss.latency_s`` 
 measured fixes in a queue and delivers, in each tick's output, those whose publication instant falls in
 ``(t_k, t_k+1]`` (docs/sensors.md).
 
-ROS-free. Randomness: ``np.random.SeedSequence(seed).spawn(4)`` -> one generator each for IMU, baro, wind
-and GNSS, so the models are independent and a run is reproducible from its seed. ``spawn(4)[:3]`` equals
-``spawn(3)`` (children are numbered by their spawn key), so the GNSS generator, always spawned whether the
-receiver is enabled or not, leaves the IMU, baro and wind streams of a seed as they were.
+ROS-free. Randomness: ``np.random.SeedSequence(seed).spawn(5)`` -> one generator each for IMU, baro, wind,
+GNSS and the rangefinder, so the models are independent and a run is reproducible from its seed.
+``spawn(5)[:3]`` equals ``spawn(3)`` (children are numbered by their spawn key), so the GNSS and rangefinder
+generators, always spawned whether the sensors are carried or not, leave the IMU, baro and wind streams of a
+seed as they were.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ import numpy as np
 
 from vtvl_common import verdict as vd
 from vtvl_common.quaternion import tilt_angle
-from vtvl_common.samples import BaroSample, ImuSample
+from vtvl_common.samples import BaroSample, ImuSample, RangeSample
 from vtvl_common.timing import sample_times
 from vtvl_common.vehicle.aero import aero_params
 from vtvl_common.vehicle.config import VehicleConfig
@@ -39,10 +40,21 @@ from vtvl_common.vehicle.motor import EngMotor, load_motors
 
 from . import dynamics as dyn
 from .actuators import ActuatorTiming
-from .sensors import BaroModel, GnssModel, ImuModel
+from .sensors import BaroModel, GnssModel, ImuModel, RangefinderModel
 from .wind import WindModel
 
-__all__ = ["G0", "Event", "ImuSample", "BaroSample", "GnssSample", "Truth", "Actuators", "TickOutput", "Plant"]
+__all__ = [
+    "G0",
+    "Event",
+    "ImuSample",
+    "BaroSample",
+    "RangeSample",
+    "GnssSample",
+    "Truth",
+    "Actuators",
+    "TickOutput",
+    "Plant",
+]
 
 #: standard gravity, m/s^2 (DESIGN.md §4)
 G0 = 9.80665
@@ -139,7 +151,8 @@ class TickOutput:
     a flight that ended by an airframe strike, where truth is the state at the strike instant. ``imu`` and
     ``baro`` hold the samples stamped in ``(t_k, t_k+1]`` (up to a strike). ``gnss`` holds the fixes
     *published* in ``(t_k, t_k+1]`` (measured ``gnss.latency_s`` earlier, up to a strike; empty when the
-    receiver is disabled).
+    receiver is disabled). ``range`` holds the rangefinder's readings stamped in ``(t_k, t_k+1]`` (empty
+    when it is not carried).
     """
 
     t_s: float
@@ -150,6 +163,7 @@ class TickOutput:
     events: list[Event]
     done: bool
     gnss: list[GnssSample] = field(default_factory=list)
+    range: list[RangeSample] = field(default_factory=list)
 
 
 def _curve(motor: EngMotor | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -216,13 +230,16 @@ class Plant:
             raise ValueError(
                 "wheel.inertia_kg_m2 must be smaller than airframe.dry_inertia_axial_kg_m2 (it is part of it)"
             )
-        # spawn(4)[:3] == spawn(3): the GNSS child (always spawned) leaves the IMU/baro/wind streams unchanged
-        ss_imu, ss_baro, ss_wind, ss_gnss = np.random.SeedSequence(seed).spawn(4)
+        # spawn(5)[:3] == spawn(3): the GNSS and range children (always spawned) leave the IMU/baro/wind streams
+        ss_imu, ss_baro, ss_wind, ss_gnss, ss_range = np.random.SeedSequence(seed).spawn(5)
         self.imu_model = ImuModel(cfg.imu, cfg.atmosphere.latitude_rad, np.random.default_rng(ss_imu))
         self.baro_model = BaroModel(cfg.baro, cfg.atmosphere, np.random.default_rng(ss_baro))
         self.wind_model = WindModel(cfg.wind, np.random.default_rng(ss_wind), self.tick_s)
         self.gnss_model: GnssModel | None = (
             GnssModel(cfg.gnss, np.random.default_rng(ss_gnss)) if cfg.gnss.enabled else None
+        )
+        self.range_model: RangefinderModel | None = (
+            RangefinderModel(cfg.rangefinder, np.random.default_rng(ss_range)) if cfg.rangefinder.enabled else None
         )
         self._gnss_queue: deque[GnssSample] = deque()  # measured, not yet published (publication order)
         self.timing = ActuatorTiming(self.tick_s, cfg.gimbal.delay_s, cfg.gimbal.sample_s, cfg.wheel.delay_s)
@@ -427,7 +444,9 @@ class Plant:
         imu_t = sample_times(t0, t1, self.cfg.imu.rate_hz)
         baro_t = sample_times(t0, t1, self.cfg.baro.rate_hz)
         gnss_t = self.gnss_model.measurement_times(t0, t1) if self.gnss_model is not None else np.empty(0)
-        cand = [t1, *imu_t.tolist(), *baro_t.tolist(), *gnss_t.tolist(), *self.timing.switch_times(k)]
+        range_t = self.range_model.measurement_times(t0, t1) if self.range_model is not None else np.empty(0)
+        cand = [t1, *imu_t.tolist(), *baro_t.tolist(), *gnss_t.tolist(), *range_t.tolist()]
+        cand += self.timing.switch_times(k)
         for tp, _name in self._pending:
             if t0 + _TIME_EPS < tp < t1 - _TIME_EPS:
                 cand.append(tp)
@@ -503,6 +522,14 @@ class Plant:
             if i >= n_done or (touchdown and i == n_done - 1):
                 break
             baro.append(BaroSample(float(ts), float(self.baro_model.sample(float(X_out[i, dyn.IX_P + 2])))))
+        rng_out: list[RangeSample] = []
+        if self.range_model is not None:
+            for ts in range_t:
+                i = int(np.searchsorted(t_bp, ts - _TIME_EPS)) - 1
+                if i >= n_done or (touchdown and i == n_done - 1):
+                    break
+                r = self.range_model.sample(X_out[i, dyn.SL_P], X_out[i, dyn.SL_Q], float(D_out[i, dyn.DG_CG]))
+                rng_out.append(RangeSample(float(ts), float(r)))
         gnss: list[GnssSample] = []
         if self.gnss_model is not None:
             gm = self.gnss_model
@@ -591,6 +618,7 @@ class Plant:
             events,
             self._done,
             gnss,
+            rng_out,
         )
 
     # ------------------------------------------------------------------ helpers

@@ -1,4 +1,5 @@
-"""Sensor models of the plant: gyroscope, accelerometer (IMU), barometer (paper §6.3 eqs. 82-86) and GNSS.
+"""Sensor models of the plant: gyroscope, accelerometer (IMU), barometer (paper §6.3 eqs. 82-86), GNSS and a
+downward rangefinder.
 
 All randomness comes from the :class:`numpy.random.Generator` handed to each model (the plant spawns one
 per model from the run seed). Draws happen in a fixed order, so identical seeds give identical samples:
@@ -7,7 +8,8 @@ per model from the run seed). Draws happen in a fixed order, so identical seeds 
   (always drawn, even when the turn-on standard deviation is 0, so the noise stream does not depend on it);
 * each :meth:`ImuModel.sample`: 6 normals, gyro x, y, z then accelerometer x, y, z;
 * each :meth:`BaroModel.sample`: 1 normal;
-* each :meth:`GnssModel.sample`: 6 normals, position east, north, up then velocity east, north, up.
+* each :meth:`GnssModel.sample`: 6 normals, position east, north, up then velocity east, north, up;
+* each :meth:`RangefinderModel.sample`: 1 normal (drawn also when the reading is out of range).
 
 Sample instants come from :func:`sample_times`, which works on the integer grid ``k / rate`` so that
 consecutive lockstep ticks partition the grid exactly (no drift, no sample lost or duplicated).
@@ -15,16 +17,19 @@ consecutive lockstep ticks partition the grid exactly (no drift, no sample lost 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
 from vtvl_common.atmosphere import isa_pressure
 from vtvl_common.earth import earth_rate_n
 from vtvl_common.quaternion import rotmat_elements
+from vtvl_common.ranging import BEAM_DOWN_B, slant_range
 from vtvl_common.timing import sample_times
-from vtvl_common.vehicle.config import AtmosphereConfig, BaroConfig, GnssConfig, ImuConfig
+from vtvl_common.vehicle.config import AtmosphereConfig, BaroConfig, GnssConfig, ImuConfig, RangefinderConfig
 
-__all__ = ["ImuModel", "BaroModel", "GnssModel"]
+__all__ = ["ImuModel", "BaroModel", "GnssModel", "RangefinderModel"]
 
 
 @njit(cache=True)
@@ -233,3 +238,60 @@ class GnssModel:
         p = np.asarray(p_n, dtype=np.float64) + noise[:3]
         v = np.asarray(v_n, dtype=np.float64) + noise[3:]
         return p, v
+
+
+class RangefinderModel:
+    """Downward laser rangefinder: slant range to the flat ground along the body -z axis, plus white noise.
+
+    ``ρ_m = h_s / cos θ + n_ρ``, ``n_ρ ~ N(0, σ²)`` (:func:`slant_range`). The reading is ``+inf`` (no return)
+    when ``cos θ < cos(max_incidence_rad)`` or the true range exceeds ``max_range_m``, ``-inf`` when it is below
+    ``min_range_m`` (REP 117's conventions for ``sensor_msgs/Range``). The sensor's position follows the
+    moving centre of mass: its lever arm is ``(x, y, mount_from_tail - cg_from_tail)`` in body axes.
+
+    Parameters
+    ----------
+    cfg : RangefinderConfig
+        Rate, noise, limits and mounting.
+    rng : np.random.Generator
+        This model's own generator (one normal per sample, always drawn).
+    """
+
+    def __init__(self, cfg: RangefinderConfig, rng: np.random.Generator):
+        self.cfg = cfg
+        self._rng = rng
+        self._std = float(cfg.noise_std_m)
+        self._cos_max = math.cos(float(cfg.max_incidence_rad))
+
+    def lever_arm_b(self, cg_from_tail_m: float) -> np.ndarray:
+        """Sensor position relative to the centre of mass, m, body axes."""
+        x, y = self.cfg.mount_xy_m
+        return np.array([float(x), float(y), float(self.cfg.mount_from_tail_m) - float(cg_from_tail_m)])
+
+    def measurement_times(self, t0_s: float, t1_s: float) -> np.ndarray:
+        """Sample instants in ``(t0, t1]``, s (the grid ``k / rate_hz``)."""
+        return sample_times(t0_s, t1_s, self.cfg.rate_hz)
+
+    def sample(self, p_n: np.ndarray, q_nb: np.ndarray, cg_from_tail_m: float) -> float:
+        """One reading at the true state of its instant.
+
+        Parameters
+        ----------
+        p_n : np.ndarray, shape (3,)
+            True CG position, m, n.
+        q_nb : np.ndarray, shape (4,)
+            True attitude, body -> n.
+        cg_from_tail_m : float
+            True CG position along the body, m from the tail.
+
+        Returns
+        -------
+        float
+            Measured slant range, m (``±inf`` out of range, see the class docstring).
+        """
+        noise = self._rng.standard_normal()
+        rho, c = slant_range(p_n, q_nb, self.lever_arm_b(cg_from_tail_m), BEAM_DOWN_B)
+        if c < self._cos_max or rho > self.cfg.max_range_m:
+            return math.inf
+        if rho < self.cfg.min_range_m:
+            return -math.inf
+        return rho + self._std * noise

@@ -177,14 +177,15 @@ class _GnssAsSent:
 
 class NodeTicks:
     """The nav node's view of the plant outputs, one output at a time: feeds a
-    :class:`~vtvl_nav.ticks.TickAssembler` in the sim node's publication order (/clock, /imu, /baro, /gnss,
-    events), with its stamps (``round(t_s * 1e9)``) and conversions; :meth:`feed` returns the Ticks the nav
+    :class:`~vtvl_nav.ticks.TickAssembler` in the sim node's publication order (/clock, /imu, /baro, /range,
+    /gnss, events), with its stamps (``round(t_s * 1e9)``) and conversions; :meth:`feed` returns the Ticks the nav
     node releases after receiving output k."""
 
     def __init__(self, nav: NavConfig, vehicle: VehicleConfig):
         self.asm = TickAssembler(nav)
         self.tick_ns = round(vehicle.integration.tick_s * 1e9)
         self.gnss = _GnssAsSent(vehicle, nav) if nav.gnss.enabled else None
+        self.range = bool(nav.range.enabled)
 
     def feed(self, k: int, out) -> tuple[list[Tick], int]:
         asm = self.asm
@@ -194,6 +195,9 @@ class NodeTicks:
             asm.add_imu(_ns_from_s(t), np.array([float(x) for x in gyro]), np.array([float(x) for x in accel]))
         for t, p in out.baro:
             asm.add_baro(_ns_from_s(t), float(p))
+        if self.range:
+            for t, r in getattr(out, "range", ()):
+                asm.add_range(_ns_from_s(t), float(np.float32(r)))  # sensor_msgs/Range.range is float32
         if self.gnss is not None:
             for fix in getattr(out, "gnss", ()):
                 asm.add_gnss(*self.gnss.sample(fix))

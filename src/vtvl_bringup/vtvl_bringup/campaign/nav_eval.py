@@ -1,7 +1,8 @@
 """Replay evaluation of a navigation filter on a recorded bag (ROS-free; ``scripts/evaluate_nav.py``).
 
 A recorded flight holds everything a navigation node consumed: /clock, /imu, /baro, /vehicle/events and,
-with the receiver on, /gnss/fix + /gnss/vel. :func:`replay_ticks` feeds them, in the recorded order, through
+with the sensors carried, /range and /gnss/fix + /gnss/vel. :func:`replay_ticks` feeds them, in the recorded
+order, through
 the same :class:`vtvl_nav.ticks.TickAssembler` the node uses, with the node's order of operations
 (``vtvl_nav/nodes/common.py``): ``/clock`` announces a tick, samples are added with their integer-ns stamps,
 GNSS fix and velocity are joined by stamp (:class:`vtvl_common.lockstep.ExactSync`) and converted with
@@ -74,7 +75,7 @@ __all__ = [
 #: filter name -> "module:Class" of its core (a "module:Class" string is accepted as a name as well)
 FILTERS = {"riekf": "vtvl_nav.riekf:RIEKF", "ekf": "vtvl_nav.ekf:QuaternionEKF"}
 END_EVENTS = (END_EVENT,)  # as the node (vtvl_nav.nodes.common)
-INPUT_TOPICS = ("/clock", "/imu", "/baro", "/gnss/fix", "/gnss/vel", "/vehicle/events")
+INPUT_TOPICS = ("/clock", "/imu", "/baro", "/range", "/gnss/fix", "/gnss/vel", "/vehicle/events")
 
 
 def make_core(filter_name: str, cfg: NavConfig) -> FilterCore:
@@ -107,7 +108,8 @@ def bag_nav_config(bag: str | os.PathLike, gnss: bool | None = None) -> tuple[Na
 
     From ``params.yaml`` next to the bag (section ``vtvl_nav``) if present, else from the default vehicle.
     ``gnss`` overrides ``gnss.enabled``; with ``None`` it is turned off when the bag has no GNSS messages (a
-    filter waiting for fixes that were never recorded would never complete a tick).
+    filter waiting for fixes that were never recorded would never complete a tick). ``range.enabled`` is turned
+    off, for the same reason, when the bag has no /range messages.
     """
     pf = _params_file(bag)
     if pf is not None:
@@ -130,6 +132,9 @@ def bag_nav_config(bag: str | os.PathLike, gnss: bool | None = None) -> tuple[Na
     if gnss != cfg.gnss.enabled:
         cfg = replace(cfg, gnss=replace(cfg.gnss, enabled=bool(gnss)))
         source += f" (gnss.enabled -> {bool(gnss)})"
+    if cfg.range.enabled and bagmod.read_info(bag).counts.get("/range", 0) == 0:
+        cfg = replace(cfg, range=replace(cfg.range, enabled=False))
+        source += " (range.enabled -> False: no /range in the bag)"
     return cfg, source
 
 
@@ -155,6 +160,7 @@ def replay_ticks(bag: str | os.PathLike, cfg: NavConfig) -> Iterator[Tick]:
 
     sync = ExactSync(["fix", "vel"], on_gnss) if cfg.gnss.enabled else None
     topics = [t for t in INPUT_TOPICS if cfg.gnss.enabled or not t.startswith("/gnss")]
+    topics = [t for t in topics if cfg.range.enabled or t != "/range"]
     for m in bagmod.iter_raw(bag, topics):
         msg = ts.deserialize_cdr(m.data, m.msgtype)
         if m.topic == "/clock":
@@ -164,6 +170,8 @@ def replay_ticks(bag: str | os.PathLike, cfg: NavConfig) -> Iterator[Tick]:
             asm.add_imu(_ns(msg.header.stamp), np.array([g.x, g.y, g.z]), np.array([a.x, a.y, a.z]))
         elif m.topic == "/baro":
             asm.add_baro(_ns(msg.header.stamp), float(msg.fluid_pressure))
+        elif m.topic == "/range":
+            asm.add_range(_ns(msg.header.stamp), float(msg.range))
         elif m.topic == "/gnss/fix":
             sync.add("fix", _ns(msg.header.stamp), msg)
         elif m.topic == "/gnss/vel":

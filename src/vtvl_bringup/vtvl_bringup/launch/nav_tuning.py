@@ -5,11 +5,18 @@ keys of the result."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from vtvl_bringup import paths
+from vtvl_common.earth import G0_M_S2
 from vtvl_common.params import from_flat
 from vtvl_common.vehicle.config import VehicleConfig
-from vtvl_nav.config import NavConfig
+from vtvl_common.vehicle.massprops import mass_properties, massprops_params
+from vtvl_common.vehicle.motor import load_motors
+from vtvl_nav.config import LEVER_KNOTS, NavConfig
 
 PAD_RIGID_STD_M_S = 1e-4
 """Pad zero-velocity pseudo-measurement std for the plant's rigid pad, m/s (exact constraint; a floor well
@@ -18,8 +25,73 @@ PAD_RIGID_STD_M = 1e-4
 """Pad horizontal-position pseudo-measurement std for the plant's pad (the CG sits exactly at the n origin), m."""
 
 
-def nav_config(vehicle: VehicleConfig, overrides: dict[str, Any] | None = None, source: str = "--nav-set") -> NavConfig:
-    """The NavConfig matching ``vehicle``'s IMU, barometer, GNSS, site and tick, with ``overrides`` applied."""
+def _mass_model(vehicle: VehicleConfig, config_dir: str | Path | None):
+    v = vehicle
+    ascent, landing = load_motors(v, config_dir if config_dir is not None else paths.config_dir())
+    mp = massprops_params(
+        v.airframe, ascent, v.ascent_motor.aft_end_from_tail_m, landing, v.landing_motor.aft_end_from_tail_m
+    )
+    return ascent, landing, mp
+
+
+def landing_cg_from_tail(vehicle: VehicleConfig, config_dir: str | Path | None = None) -> float:
+    """The centre of mass at the landing motor's burnout (both motors spent), m from the tail: the rangefinder's
+    reference lever arm, exact at touchdown. ``config_dir``: the folder the motor paths are relative to (default:
+    the package's config folder)."""
+    ascent, landing, mp = _mass_model(vehicle, config_dir)
+    imp_l = landing.total_impulse_ns if landing is not None else 0.0
+    return float(mass_properties(ascent.total_impulse_ns, imp_l, mp)[1])
+
+
+def range_lever_schedules(
+    vehicle: VehicleConfig,
+    liftoff_accel_m_s2: float,
+    landing_thrust_accel_m_s2: float,
+    knots: int = LEVER_KNOTS,
+    config_dir: str | Path | None = None,
+) -> dict[str, Any]:
+    """The rangefinder lever arm's z shifts (``range.*`` keys of :class:`vtvl_nav.config.NavRangeConfig`) as the
+    motors burn, from the vehicle's mass model: ``dz(t) = cg_ref - cg(t)`` with ``cg_ref`` the landing burnout's
+    centre of mass.
+
+    Each schedule starts where the Navigator detects its motor: the ascent where the thrust over the vehicle's
+    weight first exceeds ``liftoff_accel_m_s2`` (its liftoff detection), the landing where the thrust alone first
+    gives ``landing_thrust_accel_m_s2`` of specific force; both run to the motor's burnout (the CG moves by
+    ~3 mm/s, so a detection a few samples late costs a fraction of a millimetre)."""
+    ascent, landing, mp = _mass_model(vehicle, config_dir)
+    imp_a = ascent.total_impulse_ns
+    imp_l = landing.total_impulse_ns if landing is not None else 0.0
+    cg_ref = float(mass_properties(imp_a, imp_l, mp)[1])
+
+    def onset(motor, threshold: float, mass_of) -> float:
+        t = np.linspace(0.0, motor.burn_time_s, 4001)
+        f = np.asarray(motor.thrust(t)) / np.array([mass_of(x) for x in np.asarray(motor.impulse(t))])
+        above = np.nonzero(f > threshold)[0]
+        return float(t[above[0]]) if above.size else 0.0
+
+    t0 = onset(ascent, liftoff_accel_m_s2, lambda i: mass_properties(i, 0.0, mp)[0])
+    ta = t0 + np.linspace(0.0, ascent.burn_time_s - t0, knots)
+    dz_a = [cg_ref - float(mass_properties(float(ascent.impulse(x)), 0.0, mp)[1]) for x in ta]
+    out: dict[str, Any] = {"range.ascent_lever_dz_m": dz_a, "range.ascent_span_s": float(ta[-1] - ta[0])}
+    if landing is None:
+        out.update({"range.landing_lever_dz_m": [dz_a[-1]] * knots, "range.landing_span_s": 1.0})
+        return out
+    t1 = onset(landing, landing_thrust_accel_m_s2, lambda i: mass_properties(imp_a, i, mp)[0])
+    tl = t1 + np.linspace(0.0, landing.burn_time_s - t1, knots)
+    dz_l = [cg_ref - float(mass_properties(imp_a, float(landing.impulse(x)), mp)[1]) for x in tl]
+    out.update({"range.landing_lever_dz_m": dz_l, "range.landing_span_s": float(tl[-1] - tl[0])})
+    return out
+
+
+def nav_config(
+    vehicle: VehicleConfig,
+    overrides: dict[str, Any] | None = None,
+    source: str = "--nav-set",
+    config_dir: str | Path | None = None,
+) -> NavConfig:
+    """The NavConfig matching ``vehicle``'s IMU, barometer, GNSS, rangefinder, site and tick, with ``overrides``
+    applied. The rangefinder's lever arm is taken at the landing burnout's centre of mass
+    (:func:`landing_cg_from_tail`; the filter holds it fixed, the plant's sensor moves with the true CG)."""
     v = vehicle
     # the bias prior covers what the vehicle's IMU can have: its fixed part (rms over axes) and its
     # per-run turn-on spread, so that over a Monte Carlo the true biases are draws from the filter's prior
@@ -40,6 +112,7 @@ def nav_config(vehicle: VehicleConfig, overrides: dict[str, Any] | None = None, 
         "gnss.horizontal_std_m": max(v.gnss.horizontal_std_m, 1e-3),
         "gnss.vertical_std_m": max(v.gnss.vertical_std_m, 1e-3),
         "gnss.velocity_std_m_s": max(v.gnss.velocity_std_m_s, 1e-4),
+        "range.enabled": v.rangefinder.enabled,
         "site.pad_altitude_m": v.atmosphere.pad_altitude_m,
         "site.sea_level_pressure_pa": v.atmosphere.sea_level_pressure_pa,
         "site.sea_level_temperature_k": v.atmosphere.sea_level_temperature_k,
@@ -54,5 +127,20 @@ def nav_config(vehicle: VehicleConfig, overrides: dict[str, Any] | None = None, 
         "pad.zupt_velocity_std_m_s": PAD_RIGID_STD_M_S,
         "pad.zupt_position_std_m": PAD_RIGID_STD_M,
     }
+    if v.rangefinder.enabled:
+        r = v.rangefinder
+        flat["range.rate_hz"] = r.rate_hz
+        flat["range.noise_std_m"] = max(r.noise_std_m, 1e-4)
+        dz = r.mount_from_tail_m - landing_cg_from_tail(v, config_dir)
+        flat["range.lever_arm_b_m"] = [float(r.mount_xy_m[0]), float(r.mount_xy_m[1]), float(dz)]
     flat.update(overrides or {})
+    if v.rangefinder.enabled:
+        base = from_flat(NavConfig, flat, source=source)  # the detection thresholds, overrides included
+        sched = range_lever_schedules(
+            v,
+            G0_M_S2 + base.pad.liftoff_accel_margin_m_s2,
+            base.range.landing_thrust_accel_m_s2,
+            config_dir=config_dir,
+        )
+        flat.update({k: x for k, x in sched.items() if k not in (overrides or {})})
     return from_flat(NavConfig, flat, source=source)

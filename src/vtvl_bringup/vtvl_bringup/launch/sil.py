@@ -46,6 +46,7 @@ RECORDED_TOPICS = {
     "/guidance/motor": "sensor_msgs/msg/JointState",
 }
 GNSS_TOPICS = {"/gnss/fix": "sensor_msgs/msg/NavSatFix", "/gnss/vel": "geometry_msgs/msg/TwistWithCovarianceStamped"}
+RANGE_TOPICS = {"/range": "sensor_msgs/msg/Range"}
 NAV_TOPICS = {"/nav/odom": "nav_msgs/msg/Odometry"}
 FILTER_TOPICS = {"/nav/imu_bias": "sensor_msgs/msg/Imu", "/nav/status": "diagnostic_msgs/msg/DiagnosticArray"}
 GUIDANCE_TOPICS = {
@@ -166,6 +167,11 @@ def prepare(opts: SilOptions) -> Prepared:
     )
     # the nav gives up on a tick's missing samples well before the sim gives up on the nav
     nav = nav_config(vehicle, {"lockstep.sample_timeout_s": 0.5 * opts.lockstep_timeout_s, **opts.nav_overrides})
+    for key, carried in (("gnss.enabled", vehicle.gnss.enabled), ("range.enabled", vehicle.rangefinder.enabled)):
+        if opts.nav in ("riekf", "ekf") and getattr(nav, key.split(".")[0]).enabled and not carried:
+            raise ConfigError(
+                "--nav-set", key, f"the filter expects a sensor the vehicle does not carry ({key.split('.')[0]})"
+            )
     if opts.nav in ("riekf", "ekf") and nav.lockstep.sample_timeout_s >= opts.lockstep_timeout_s:
         raise ConfigError(
             "--nav-set",
@@ -229,6 +235,7 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     inputs += ["/nav/odom"] if with_nav else []
     # who must be matched before tick 0: the recorder on every sim topic, the controller and nav on theirs
     sim_topics = list(SIM_TOPICS) + (list(GNSS_TOPICS) if prep.vehicle.gnss.enabled else [])
+    sim_topics += list(RANGE_TOPICS) if prep.vehicle.rangefinder.enabled else []
     want = {t: int(opts.record) for t in sim_topics}
     want["/clock"] += int(opts.controller == "open_loop")
     want["/wheel/encoder"] += int(feedback)
@@ -238,10 +245,12 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     elif with_nav:
         nav_inputs = ["/clock", "/imu", "/baro", "/vehicle/events"]
         nav_inputs += list(GNSS_TOPICS) if prep.params["vtvl_nav"]["gnss.enabled"] else []
+        nav_inputs += list(RANGE_TOPICS) if prep.params["vtvl_nav"]["range.enabled"] else []
         for t in nav_inputs:
             want[t] = want.get(t, 0) + 1
     recorded = dict(RECORDED_TOPICS)
     recorded.update(GNSS_TOPICS if prep.vehicle.gnss.enabled else {})
+    recorded.update(RANGE_TOPICS if prep.vehicle.rangefinder.enabled else {})
     recorded.update(NAV_TOPICS if with_nav else {})
     recorded.update(FILTER_TOPICS if opts.nav in ("riekf", "ekf") else {})
     recorded.update(GUIDANCE_TOPICS if with_guid else {})

@@ -16,7 +16,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistWithCovarianceStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix, NavSatStatus
+from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix, NavSatStatus, Range
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from vtvl_common.quaternion import to_rotmat
@@ -83,6 +83,29 @@ def baro_msg(t_ns: int, pressure_pa: float, variance_pa2: float) -> FluidPressur
     m.header.frame_id = BODY_FRAME
     m.fluid_pressure = float(pressure_pa)
     m.variance = float(variance_pa2)
+    return m
+
+
+RANGE_FRAME = "rangefinder_link"
+"""Frame of /range: the sensor, its z axis along the beam (body -z)."""
+
+
+def range_msg(t_ns: int, range_m: float, cfg) -> Range:
+    """/range: slant range along the beam to the ground, m (``+inf`` no return, ``-inf`` too close: REP 117).
+
+    ``cfg`` is the vehicle's ``RangefinderConfig`` (field of view, limits, noise variance). The fields are float32:
+    the reading is rounded here, so the message in hand equals the one on the wire and in the bag (the in-process
+    runner rounds it the same way, ``vtvl_bringup.campaign.nav.NodeTicks``).
+    """
+    m = Range()
+    m.header.stamp = stamp(t_ns)
+    m.header.frame_id = RANGE_FRAME
+    m.radiation_type = Range.INFRARED
+    m.field_of_view = float(cfg.field_of_view_rad)
+    m.min_range = float(cfg.min_range_m)
+    m.max_range = float(cfg.max_range_m)
+    m.range = float(np.float32(range_m))
+    m.variance = float(cfg.noise_std_m) ** 2
     return m
 
 

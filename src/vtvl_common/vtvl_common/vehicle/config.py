@@ -212,6 +212,31 @@ class GnssConfig:
 
 
 @dataclass(frozen=True)
+class RangefinderConfig:
+    """Downward-looking laser rangefinder (time of flight) on the airframe: slant range to the ground.
+
+    The beam leaves the sensor along the body's -z axis (toward the tail). The sensor sits ``mount_xy_m``
+    off the centre line, ``mount_from_tail_m`` up from the tail. The ground is the flat plane z = 0 of n.
+    A reading is ``+inf`` when the beam misses the ground (beyond ``max_range_m``, or more than
+    ``max_incidence_rad`` off the vertical: no usable return) and ``-inf`` below ``min_range_m`` (REP 117).
+    Not in the paper: it gives the filter the height above the ground near touchdown, where the barometer's
+    noise (about 17 cm per sample here) decides whether the vehicle lands on its motor's tail-off or re-lifts.
+    """
+
+    enabled: bool = spec(True, "", doc="carry a downward rangefinder (/range)")
+    rate_hz: float = spec(50.0, "Hz", 1.0, 1000.0, "sample rate")
+    noise_std_m: float = spec(0.02, "m", 0.0, 1.0, "white noise standard deviation per sample")
+    min_range_m: float = spec(0.05, "m", 0.0, 10.0, "shortest range measured (closer reads -inf)")
+    max_range_m: float = spec(12.0, "m", 0.1, 200.0, "longest range measured (farther reads +inf)")
+    max_incidence_rad: float = spec(
+        0.6, "rad", 0.0, 1.5, "largest beam angle from the vertical that still returns (beyond: +inf)"
+    )
+    field_of_view_rad: float = spec(0.035, "rad", 0.0, 1.0, "beam divergence, reported in the message")
+    mount_from_tail_m: float = spec(0.08, "m", -0.5, 10.0, "height of the sensor above the tail, along the body z")
+    mount_xy_m: tuple = spec((0.0, 0.05), "m", -1.0, 1.0, "offset of the sensor from the centre line, body x and y")
+
+
+@dataclass(frozen=True)
 class AtmosphereConfig:
     """ISA troposphere at the pad."""
 
@@ -284,6 +309,7 @@ class VehicleConfig:
     imu: ImuConfig = field(default_factory=ImuConfig)
     baro: BaroConfig = field(default_factory=BaroConfig)
     gnss: GnssConfig = field(default_factory=GnssConfig)
+    rangefinder: RangefinderConfig = field(default_factory=RangefinderConfig)
     atmosphere: AtmosphereConfig = field(default_factory=AtmosphereConfig)
     wind: WindConfig = field(default_factory=WindConfig)
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)

@@ -18,7 +18,7 @@ from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, Imu, NavSatFix
+from sensor_msgs.msg import FluidPressure, Imu, NavSatFix, Range
 
 from vtvl_common.lockstep import ExactSync
 from vtvl_common.ros import conversions as cv
@@ -58,6 +58,8 @@ class NavNode(Node):
             self.gnss_sync = ExactSync(["fix", "vel"], self.on_gnss)
             self.create_subscription(NavSatFix, "/gnss/fix", lambda m: self._gnss("fix", m), q)
             self.create_subscription(TwistWithCovarianceStamped, "/gnss/vel", lambda m: self._gnss("vel", m), q)
+        if self.cfg.range.enabled:
+            self.create_subscription(Range, "/range", self.on_range, q)
         self.waiting_since: float | None = None
         self.waiting_tick: int | None = None
         self.create_timer(0.05, self.on_watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
@@ -74,6 +76,10 @@ class NavNode(Node):
 
     def on_baro(self, msg: FluidPressure) -> None:
         self.ticks.add_baro(cv.stamp_ns(msg.header.stamp), msg.fluid_pressure)
+        self.flush()
+
+    def on_range(self, msg: Range) -> None:
+        self.ticks.add_range(cv.stamp_ns(msg.header.stamp), float(msg.range))
         self.flush()
 
     def _gnss(self, part: str, msg) -> None:
