@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -87,6 +89,13 @@ class Msgs:
         msg = self.T["sensor_msgs/msg/FluidPressure"](header=self.header(t_ns), fluid_pressure=p_pa, variance=0.0)
         return self.ser(msg, "sensor_msgs/msg/FluidPressure")
 
+    def range(self, t_ns, range_m):
+        msg = self.T["sensor_msgs/msg/Range"](
+            header=self.header(t_ns, "rangefinder_link"), radiation_type=1, field_of_view=0.035,
+            min_range=0.05, max_range=12.0, range=range_m, variance=4e-4,
+        )  # fmt: skip
+        return self.ser(msg, "sensor_msgs/msg/Range")
+
     def joints(self, t_ns, names, pos, vel, eff):
         msg = self.T["sensor_msgs/msg/JointState"](
             header=self.header(t_ns), name=list(names), position=np.array(pos, float),
@@ -108,6 +117,7 @@ TOPICS = {
     "/clock": "rosgraph_msgs/msg/Clock",
     "/imu": "sensor_msgs/msg/Imu",
     "/baro": "sensor_msgs/msg/FluidPressure",
+    "/range": "sensor_msgs/msg/Range",
     "/truth/odom": "nav_msgs/msg/Odometry",
     "/truth/actuators": "sensor_msgs/msg/JointState",
     "/vehicle/events": "diagnostic_msgs/msg/DiagnosticArray",
@@ -121,6 +131,12 @@ def actuator_values(t):
         [0.0, 0.0, 40.0 * t, 0.0, 0.0],
         [0.0, 0.0, 0.01 * np.cos(t), 12.0 if t < 1.5 else 0.0, 8.0 if 3.0 < t < 3.8 else 0.0],
     )
+
+
+def range_reading(t):
+    """The synthetic rangefinder: the height while it is under 8 m, else no return (REP 117: +inf)."""
+    z = traj(t)[0]
+    return z if z < 8.0 else math.inf
 
 
 def write_flight_bag(path, chunk_size_bytes=64 * 1024, close=True):
@@ -146,6 +162,7 @@ def write_flight_bag(path, chunk_size_bytes=64 * 1024, close=True):
             put("/imu", ts_ns, m.imu(ts_ns, (0.1 * np.cos(ts_ns * 1e-9), 0.0, 0.0), (0.0, 0.0, 9.80665)))
         if k:
             put("/baro", t_ns, m.baro(t_ns, 101325.0 - 12.0 * traj(t)[0]))
+            put("/range", t_ns, m.range(t_ns, range_reading(t)))
         z, vz, phi = traj(t)
         q = (np.cos(phi / 2), np.sin(phi / 2), 0.0, 0.0)
         put("/truth/odom", t_ns, m.odom(t_ns, (0.0, 0.0, z), (0.0, 0.0, vz), q))

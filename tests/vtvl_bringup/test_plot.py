@@ -5,13 +5,13 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
-from conftest import EVENTS, JOINTS, actuator_values, traj, write_flight_bag
+from conftest import EVENTS, JOINTS, actuator_values, range_reading, traj, write_flight_bag
 
 from vtvl_bringup.record import bag as B
 from vtvl_bringup.report import plot as P
 from vtvl_common import quaternion as quat
 
-NAMES = {"summary", "altitude", "velocity", "attitude", "gimbal", "wheel", "thrust", "imu", "baro"}
+NAMES = {"summary", "altitude", "velocity", "attitude", "gimbal", "wheel", "thrust", "imu", "baro", "range"}
 
 
 def test_plot_bag_writes_pngs(flight_bag, tmp_path):
@@ -63,6 +63,11 @@ def test_decoded_arrays_match_the_written_trajectory(flight_bag):
         np.testing.assert_allclose(f.actuators["joints"][name]["velocity"], vel[:, j], atol=1e-12)
         np.testing.assert_allclose(f.actuators["joints"][name]["effort"], eff[:, j], atol=1e-12)
     assert len(f.imu["t_s"]) == counts["/imu"] and len(f.baro["t_s"]) == counts["/baro"]
+    # the rangefinder's readings, no-return (+inf) ones included, at their stamps (float32 on the wire)
+    tr = f.range["t_s"]
+    assert len(tr) == counts["/range"] and np.isposinf(f.range["range_m"]).any()
+    np.testing.assert_allclose(f.range["range_m"], [range_reading(x) for x in tr], rtol=1e-6)
+    assert set(f.range["max_range_m"]) == {12.0}
 
 
 def test_attitude_angles_against_composed_rotations():

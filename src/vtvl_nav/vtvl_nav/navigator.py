@@ -239,7 +239,6 @@ class Navigator:
         self._baro_var = cfg.baro.noise_std_pa**2
         self._range_var = cfg.range.noise_std_m**2
         self._lever_b = np.asarray(cfg.range.lever_arm_b_m, dtype=np.float64)
-        self._range_gated_run = 0
         self._ascent_t0: float | None = None  # the ascent lever schedule's origin (None: a start in the air)
         self._landing_run = 0
         self._landing_run_t = 0.0
@@ -262,7 +261,7 @@ class Navigator:
         self._last_imu: tuple[np.ndarray, np.ndarray] | None = None
         self._lift_run = 0
         self._lift_run_t = 0.0
-        self._baro_gated_run = 0
+        self._gated_run = {"baro": 0, "range": 0}  # consecutive gated samples per sensor (BARO_FORCE_AFTER)
         self._omega_b = np.zeros(3)
         self._omega_stale = False
         self._hist: deque[tuple[float, np.ndarray, np.ndarray]] = deque()
@@ -438,17 +437,20 @@ class Navigator:
         if not self.initialized:
             self._baro_align.append(p)
             return
-        gate = self.cfg.baro.gate_chi2
-        forced = self._baro_gated_run >= BARO_FORCE_AFTER
-        res = self.core.update_baro(p, self._baro_var, math.inf if forced else gate)
+        forced = self._gated_run["baro"] >= BARO_FORCE_AFTER
+        res = self.core.update_baro(p, self._baro_var, math.inf if forced else self.cfg.baro.gate_chi2)
+        self._count_gate("baro", forced, res.accepted)
+
+    def _count_gate(self, kind: str, forced: bool, accepted: bool) -> None:
+        """Counters and the run of gated samples behind the recovery rule (:data:`BARO_FORCE_AFTER`)."""
         if forced:
-            self.counters["baro_forced"] += 1
-            self._baro_gated_run = 0
-        elif not res.accepted:
-            self.counters["baro_gated"] += 1
-            self._baro_gated_run += 1
+            self.counters[f"{kind}_forced"] += 1
+            self._gated_run[kind] = 0
+        elif not accepted:
+            self.counters[f"{kind}_gated"] += 1
+            self._gated_run[kind] += 1
         else:
-            self._baro_gated_run = 0
+            self._gated_run[kind] = 0
 
     def _on_range(self, s) -> None:
         t = float(s.t_s)
@@ -461,19 +463,13 @@ class Navigator:
         if math.isinf(r):
             self.counters["range_no_return"] += 1
             return
-        forced = self._range_gated_run >= BARO_FORCE_AFTER
+        forced = self._gated_run["range"] >= BARO_FORCE_AFTER
         gate = math.inf if forced else self.cfg.range.gate_chi2
         res = self.core.update_range(r, self._range_var, self.range_lever_b(t), gate)
         if not math.isfinite(res.nis):  # the estimate's beam does not reach the ground: nothing to compare
             self.counters["range_no_return"] += 1
-        elif forced:
-            self.counters["range_forced"] += 1
-            self._range_gated_run = 0
-        elif not res.accepted:
-            self.counters["range_gated"] += 1
-            self._range_gated_run += 1
         else:
-            self._range_gated_run = 0
+            self._count_gate("range", forced, res.accepted)
 
     def _on_gnss(self, s) -> None:
         t = float(s.t_s)

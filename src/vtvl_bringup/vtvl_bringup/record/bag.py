@@ -657,6 +657,16 @@ def fluid_pressure_arrays(bag: str | os.PathLike, topic: str = "/baro") -> dict[
     return {"t_s": np.array([_stamp_s(m) for m in msgs]), "pressure_pa": np.array([m.fluid_pressure for m in msgs])}
 
 
+def range_arrays(bag: str | os.PathLike, topic: str = "/range") -> dict[str, np.ndarray]:
+    """sensor_msgs/Range: ``t_s``, ``range_m`` (``±inf`` out of range, REP 117), ``max_range_m``."""
+    msgs = [m for _t, m in decode_topic(bag, topic)]
+    return {
+        "t_s": np.array([_stamp_s(m) for m in msgs]),
+        "range_m": np.array([m.range for m in msgs], dtype=np.float64),
+        "max_range_m": np.array([m.max_range for m in msgs], dtype=np.float64),
+    }
+
+
 @dataclass(frozen=True)
 class Event:
     """A vehicle event from /vehicle/events (diagnostic_msgs/DiagnosticArray, one per status)."""

@@ -3,7 +3,7 @@
 Reads /truth/odom (nav_msgs/Odometry), /truth/actuators (sensor_msgs/JointState, joints gimbal_x,
 gimbal_y [position = gimbal angle, rad], wheel [velocity = wheel speed rad/s, effort = wheel torque N·m],
 ascent_motor and landing_motor [effort = thrust N]), /vehicle/events (diagnostic_msgs/DiagnosticArray),
-/imu, /baro and, if present, /nav/odom (drawn dashed against the truth) and /guidance/status (the flight phases,
+/imu, /baro and, if present, /range, /nav/odom (drawn dashed against the truth) and /guidance/status (the flight phases,
 shaded on the altitude plots). Every time axis is sim time in
 seconds; events are vertical lines labelled with the event name.
 
@@ -45,6 +45,7 @@ class Flight:
     baro: dict[str, np.ndarray]
     events: list[bagmod.Event] = field(default_factory=list)
     name: str = ""
+    range: dict[str, np.ndarray] = field(default_factory=dict)
     phases: list[tuple[float, float, str]] = field(default_factory=list)  # guidance's (t0, t1, phase)
 
 
@@ -65,6 +66,7 @@ def load_flight(bag: str | os.PathLike) -> Flight:
         baro=bagmod.fluid_pressure_arrays(bag) if "/baro" in topics else {},
         events=bagmod.events(bag) if "/vehicle/events" in topics else [],
         name=Path(bag).name,
+        range=bagmod.range_arrays(bag) if "/range" in topics else {},
         phases=bagmod.phase_spans(bag) if "/guidance/status" in topics else [],
     )
 
@@ -244,6 +246,31 @@ def _fig_baro(f: Flight, ax=None, labels=True):
     return fig
 
 
+def _fig_range(f: Flight, ax=None, labels=True):
+    """The rangefinder's readings (slant range from the tail), its no-return readings marked at its maximum range,
+    and the CG's height (truth, estimate) while it is within that range."""
+    fig, ax = _ax(ax)
+    if _has(f.range):
+        t, r = f.range["t_s"], f.range["range_m"]
+        top = float(np.nanmax(f.range["max_range_m"]))
+        ok = np.isfinite(r)
+        ax.plot(t[ok], r[ok], ".", ms=2.5, label="range reading")
+        far = np.isposinf(r)
+        if far.any():
+            ax.plot(t[far], np.full(far.sum(), top), "|", color="0.6", ms=4, label="no return (+inf)")
+        near = np.isneginf(r)
+        if near.any():
+            ax.plot(t[near], np.zeros(near.sum()), "|", color="C3", ms=4, label="too close (-inf)")
+        for d, style, name in ((f.truth, "-", "truth CG z"), (f.nav, "--", "nav CG z")):
+            if _has(d):
+                z = d["p_n"][:, 2]
+                ax.plot(d["t_s"], np.where(z <= top, z, np.nan), style, lw=0.9, label=name)
+        ax.set_ylim(-0.3, top * 1.05)
+    ax.set_title("Rangefinder (slant range along the body −z, from the tail)")
+    _finish(ax, "[m]", f.events, labels)
+    return fig
+
+
 def _ax(ax):
     if ax is not None:
         return ax.figure, ax
@@ -295,6 +322,7 @@ def figures(f: Flight) -> dict:
         "thrust": _fig_thrust(f),
         "imu": _fig_imu(f),
         "baro": _fig_baro(f),
+        "range": _fig_range(f),
     }
 
 
