@@ -6,14 +6,38 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from vtvl_common.quaternion import to_rotmat
 
-__all__ = ["slant_range", "BEAM_DOWN_B"]
+__all__ = ["slant_range", "range_kernel", "BEAM_DOWN_B"]
 
 BEAM_DOWN_B = np.array([0.0, 0.0, -1.0])
 """The rangefinder's beam in body axes: along the centre line, toward the tail."""
 BEAM_DOWN_B.flags.writeable = False
+
+
+@njit(cache=True)
+def range_kernel(p_n, q_nb, lever_b, beam_b):
+    """``(ρ, cos θ, ∂ρ/∂δp_z, ∂ρ/∂δθ (3,))`` for contiguous float64 inputs (:func:`slant_range`; the derivatives
+    are those of ``vtvl_nav.measurements.range_model``, zero when the beam does not point down)."""
+    R = to_rotmat(q_nb)
+    rr = R @ lever_b
+    rd = R @ beam_b
+    h = p_n[2] + rr[2]
+    c = -rd[2]
+    dth = np.zeros(3)
+    if not c > 0.0:
+        return math.inf, c, 0.0, dth
+    rho = h / c
+    # (R a) x e_z = (a_y, -a_x, 0) for a = R r, R d
+    dth[0] = rr[1] / c + h * rd[1] / (c * c)
+    dth[1] = -rr[0] / c - h * rd[0] / (c * c)
+    return rho, c, 1.0 / c, dth
+
+
+def _f64(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 def slant_range(p_n: np.ndarray, q_nb: np.ndarray, lever_b: np.ndarray, beam_b: np.ndarray) -> tuple[float, float]:
@@ -38,7 +62,5 @@ def slant_range(p_n: np.ndarray, q_nb: np.ndarray, lever_b: np.ndarray, beam_b: 
     cos_incidence : float
         ``cos θ``.
     """
-    R = to_rotmat(np.ascontiguousarray(q_nb, dtype=np.float64))
-    h = float(p_n[2]) + float(R[2] @ np.asarray(lever_b, dtype=np.float64))
-    c = -float(R[2] @ np.asarray(beam_b, dtype=np.float64))
-    return (h / c if c > 0.0 else math.inf), c
+    rho, c, _dz, _dth = range_kernel(_f64(p_n), _f64(q_nb), _f64(lever_b), _f64(beam_b))
+    return float(rho), float(c)

@@ -53,8 +53,7 @@ from vtvl_common.atmosphere import (
     isa_pressure,
     isa_temperature,
 )
-from vtvl_common.quaternion import to_rotmat
-from vtvl_common.ranging import slant_range
+from vtvl_common.ranging import range_kernel
 
 __all__ = [
     "baro_pressure",
@@ -167,18 +166,14 @@ def range_model(p_n: np.ndarray, q_nb: np.ndarray, lever_b: np.ndarray, beam_b: 
     H : np.ndarray, shape (1, 15)
         ``∂ρ/∂δx`` (zero when the beam does not point down).
     """
-    rho, c = slant_range(p_n, q_nb, lever_b, beam_b)
+    f = np.ascontiguousarray
+    rho, _c, dz, dth = range_kernel(
+        f(p_n, dtype=np.float64), f(q_nb, dtype=np.float64), f(lever_b, dtype=np.float64), f(beam_b, dtype=np.float64)
+    )
     H = np.zeros((1, 15))
-    if not c > 0.0:
-        return rho, H
-    R = to_rotmat(np.ascontiguousarray(q_nb, dtype=np.float64))
-    ez = np.array([0.0, 0.0, 1.0])
-    n_h = rho * c  # the sensor's height
-    H[0, 2] = 1.0 / c
-    H[0, 6:9] = np.cross(R @ np.asarray(lever_b, dtype=np.float64), ez) / c + n_h * np.cross(
-        R @ np.asarray(beam_b, dtype=np.float64), ez
-    ) / (c * c)
-    return rho, H
+    H[0, 2] = dz
+    H[0, 6:9] = dth
+    return float(rho), H
 
 
 def white_noise_psd(std_per_sample: float, rate_hz: float) -> float:

@@ -24,7 +24,9 @@ __all__ = ["warm_up"]
 def warm_up(make_core: Callable[[NavConfig], FilterCore], cfg: NavConfig) -> None:
     """Run a throwaway filter over synthetic data so that every kernel it uses is compiled."""
     pad = dataclasses.replace(cfg.pad, align_time_s=max(2 * cfg.lockstep.tick_s, 0.05))
-    wcfg = dataclasses.replace(cfg, pad=pad)
+    # every sensor path, whichever the node's configuration uses
+    rng = dataclasses.replace(cfg.range, enabled=True)
+    wcfg = dataclasses.replace(cfg, pad=pad, range=rng, gnss=dataclasses.replace(cfg.gnss, enabled=True))
     nav = Navigator(wcfg, make_core(wcfg))
     ticks = synthetic_ticks(wcfg, 12)
     for tick in ticks[:8]:
