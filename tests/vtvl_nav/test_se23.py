@@ -10,6 +10,7 @@ from scipy.spatial.transform import Rotation
 
 from vtvl_common.quaternion import skew
 from vtvl_nav import se23
+from vtvl_nav.riekf import left_jacobian
 
 
 def _xi(rng, scale=1.0):
@@ -33,7 +34,7 @@ def test_inverse_and_the_left_jacobians():
         X = se23.exp(_xi(rng))
         np.testing.assert_allclose(X @ se23.inverse(X), np.eye(5), atol=1e-12)
         phi = rng.normal(size=3)
-        J = se23.so3_left_jacobian(phi)
+        J = left_jacobian(phi)
         np.testing.assert_allclose(J @ se23.so3_left_jacobian_inverse(phi), np.eye(3), atol=1e-12)
         # J_l by its definition: Exp(φ + ε) ≈ Exp(J_l(φ) ε) Exp(φ)
         eps = rng.normal(size=3) * 1e-6

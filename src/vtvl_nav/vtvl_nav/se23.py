@@ -38,6 +38,8 @@ from scipy.spatial.transform import Rotation
 
 from vtvl_common.quaternion import skew
 
+from .riekf import left_jacobian
+
 __all__ = [
     "make",
     "split",
@@ -46,7 +48,6 @@ __all__ = [
     "log",
     "inverse",
     "adjoint",
-    "so3_left_jacobian",
     "so3_left_jacobian_inverse",
     "right_invariant_error",
     "error_dynamics",
@@ -77,21 +78,9 @@ def wedge(xi: np.ndarray) -> np.ndarray:
     return W
 
 
-def so3_left_jacobian(phi: np.ndarray) -> np.ndarray:
-    """``J_l(φ) = I + (1 − cos a)/a² φ× + (a − sin a)/a³ φ×²``, ``a = |φ|`` (series below 1e-4 rad)."""
-    phi = np.ascontiguousarray(phi, dtype=np.float64)
-    a2 = float(phi @ phi)
-    a = math.sqrt(a2)
-    S = skew(phi)
-    if a < 1e-4:
-        c1, c2 = 0.5 - a2 / 24.0, 1.0 / 6.0 - a2 / 120.0
-    else:
-        c1, c2 = (1.0 - math.cos(a)) / a2, (a - math.sin(a)) / (a2 * a)
-    return np.eye(3) + c1 * S + c2 * (S @ S)
-
-
 def so3_left_jacobian_inverse(phi: np.ndarray) -> np.ndarray:
-    """``J_l(φ)⁻¹ = I − φ×/2 + (1/a² − (1 + cos a)/(2 a sin a)) φ×²`` (series below 1e-4 rad; |φ| < π)."""
+    """The inverse of SO(3)'s left Jacobian (:func:`vtvl_nav.riekf.left_jacobian`),
+    ``J_l(φ)⁻¹ = I − φ×/2 + (1/a² − (1 + cos a)/(2 a sin a)) φ×²`` (series below 1e-4 rad; |φ| < π)."""
     phi = np.ascontiguousarray(phi, dtype=np.float64)
     a2 = float(phi @ phi)
     a = math.sqrt(a2)
@@ -107,7 +96,7 @@ def exp(xi: np.ndarray) -> np.ndarray:
     """The group exponential ``exp(ξ^)`` (closed form; equals the matrix exponential of :func:`wedge`)."""
     xi = np.asarray(xi, dtype=np.float64)
     phi = xi[0:3]
-    J = so3_left_jacobian(phi)
+    J = left_jacobian(np.ascontiguousarray(phi))
     return make(Rotation.from_rotvec(phi).as_matrix(), J @ xi[3:6], J @ xi[6:9])
 
 
