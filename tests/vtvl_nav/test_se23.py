@@ -57,19 +57,19 @@ def test_the_adjoint_moves_a_tangent_vector_across_an_element():
 G_N = np.array([0.0, 0.0, -9.80665])
 
 
-def _deriv(X, b_a, b_g, omega_m, a_m, w_n):
+def _deriv(X, b_a, b_g, omega_m, a_m, w_n, coriolis=True):
     """The strapdown of the module docstring in a frame turning at ``w_n``: (Ṙ, v̇, ṗ)."""
     R, v, _p = se23.split(X)
     Rd = R @ skew(omega_m - b_g) - skew(w_n) @ R
-    vd = R @ (a_m - b_a) + G_N - 2.0 * skew(w_n) @ v
+    vd = R @ (a_m - b_a) + G_N - (2.0 * skew(w_n) @ v if coriolis else 0.0)
     return Rd, vd, v
 
 
-def _step(X, b_a, b_g, omega_m, a_m, w_n, dt):
+def _step(X, b_a, b_g, omega_m, a_m, w_n, dt, coriolis=True):
     """One RK4 step of the strapdown (the rotation re-orthonormalised), independent of the module's algebra."""
 
     def f(Y):
-        Rd, vd, pd = _deriv(Y, b_a, b_g, omega_m, a_m, w_n)
+        Rd, vd, pd = _deriv(Y, b_a, b_g, omega_m, a_m, w_n, coriolis)
         D = np.zeros((5, 5))
         D[:3, :3], D[:3, 3], D[:3, 4] = Rd, vd, pd
         return D
@@ -84,8 +84,8 @@ def _step(X, b_a, b_g, omega_m, a_m, w_n, dt):
     return Y
 
 
-@pytest.mark.parametrize("earth", [False, True])
-def test_error_dynamics_match_two_strapdowns_flown_side_by_side(earth):
+@pytest.mark.parametrize("earth,coriolis", [(False, True), (True, True), (True, False)])
+def test_error_dynamics_match_two_strapdowns_flown_side_by_side(earth, coriolis):
     """Fly a truth and an estimate from a small right-invariant error (and bias errors) through the same IMU
     samples; the error's rate, by central differences, is ``A`` times the error. An exaggerated frame rate
     (0.3 rad/s) makes a wrong Earth-rate term show."""
@@ -102,12 +102,12 @@ def test_error_dynamics_match_two_strapdowns_flown_side_by_side(earth):
 
         ends = []
         for dt in (h, -h):
-            Xh = _step(X_hat, ba_hat, bg_hat, omega_m, a_m, w_n, dt)
-            Xt = _step(X, b_a, b_g, omega_m, a_m, w_n, dt)
+            Xh = _step(X_hat, ba_hat, bg_hat, omega_m, a_m, w_n, dt, coriolis)
+            Xt = _step(X, b_a, b_g, omega_m, a_m, w_n, dt, coriolis)
             ends.append(se23.right_invariant_error(Xh, Xt))
         rate = (ends[0] - ends[1]) / (2 * h)
         R, v, p = se23.split(X_hat)
-        A = se23.error_dynamics(R, v, p, G_N, w_n)
+        A = se23.error_dynamics(R, v, p, G_N, w_n, coriolis)
         predicted = (A @ e)[0:9]
         # first order: the residual is O(|e|²) ~ 1e-10 against rates ~1e-5
         np.testing.assert_allclose(rate, predicted, atol=2e-8 * max(1.0, np.abs(predicted).max() / 1e-5))

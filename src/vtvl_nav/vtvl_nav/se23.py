@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from scipy.spatial.transform import Rotation
 
 from vtvl_common.quaternion import skew
@@ -51,6 +52,7 @@ __all__ = [
     "so3_left_jacobian_inverse",
     "right_invariant_error",
     "error_dynamics",
+    "error_dynamics_kernel",
 ]
 
 
@@ -130,20 +132,53 @@ def right_invariant_error(X_hat: np.ndarray, X: np.ndarray) -> np.ndarray:
     return log(X_hat @ inverse(X))
 
 
-def error_dynamics(R_hat: np.ndarray, v_hat: np.ndarray, p_hat: np.ndarray, g_n: np.ndarray, omega_n: np.ndarray):
+def error_dynamics(
+    R_hat: np.ndarray,
+    v_hat: np.ndarray,
+    p_hat: np.ndarray,
+    g_n: np.ndarray,
+    omega_n: np.ndarray,
+    coriolis: bool = True,
+):
     """``A`` (15×15) of the right-invariant error with additive bias errors, order ``(ξ_R, ξ_v, ξ_p, δb_a, δb_g)``
-    (module docstring). ``g_n``: gravity in n (``(0, 0, −g)``); ``omega_n``: the n frame's rate (the Earth's)."""
+    (module docstring). ``g_n``: gravity in n (``(0, 0, −g)``); ``omega_n``: the n frame's rate (the Earth's).
+
+    ``coriolis=False``: the strapdown without the ``−2 ω× v`` term (the project's flat, non-rotating plant, whose
+    navigation removes the Earth's rate from the gyro only, :func:`vtvl_nav.riekf.predict_kernel`); then
+    ``ξ̇_v = (g× − v̂× ω×) ξ_R + R̂ δb_a + v̂× R̂ δb_g`` (the ``ξ_v`` column loses ``−2 ω×``)."""
+    f = np.ascontiguousarray
+    return error_dynamics_kernel(
+        f(R_hat, dtype=np.float64),
+        f(v_hat, dtype=np.float64),
+        f(p_hat, dtype=np.float64),
+        f(g_n, dtype=np.float64),
+        f(omega_n, dtype=np.float64),
+        bool(coriolis),
+    )
+
+
+@njit(cache=True)
+def error_dynamics_kernel(R, v_hat, p_hat, g_n, omega_n, coriolis):
+    """:func:`error_dynamics` on contiguous float64 arrays (numba; used by the InEKF's prediction)."""
     Z = np.zeros((15, 15))
-    G, W = skew(np.ascontiguousarray(g_n, dtype=np.float64)), skew(np.ascontiguousarray(omega_n, dtype=np.float64))
-    V, P = skew(np.ascontiguousarray(v_hat, dtype=np.float64)), skew(np.ascontiguousarray(p_hat, dtype=np.float64))
-    R = np.asarray(R_hat, dtype=np.float64)
-    Z[0:3, 0:3] = -W
-    Z[0:3, 12:15] = R
-    Z[3:6, 0:3] = G + V @ W
-    Z[3:6, 3:6] = -2.0 * W
-    Z[3:6, 9:12] = R
-    Z[3:6, 12:15] = V @ R
-    Z[6:9, 0:3] = -P @ W
-    Z[6:9, 3:6] = np.eye(3)
-    Z[6:9, 12:15] = P @ R
+    G, W = skew(g_n), skew(omega_n)
+    V, P = skew(v_hat), skew(p_hat)
+    VW = V @ W
+    for i in range(3):
+        for j in range(3):
+            Z[i, j] = -W[i, j]
+            Z[i, 12 + j] = R[i, j]
+            Z[3 + i, j] = G[i, j] + VW[i, j] if coriolis else G[i, j] - VW[i, j]
+            if coriolis:
+                Z[3 + i, 3 + j] = -2.0 * W[i, j]
+            Z[3 + i, 9 + j] = R[i, j]
+        Z[6 + i, 3 + i] = 1.0
+    PW = P @ W
+    VR = V @ R
+    PR = P @ R
+    for i in range(3):
+        for j in range(3):
+            Z[3 + i, 12 + j] = VR[i, j]
+            Z[6 + i, j] = -PW[i, j]
+            Z[6 + i, 12 + j] = PR[i, j]
     return Z

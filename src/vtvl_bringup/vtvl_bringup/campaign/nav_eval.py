@@ -73,13 +73,18 @@ __all__ = [
 ]
 
 #: filter name -> "module:Class" of its core (a "module:Class" string is accepted as a name as well)
-FILTERS = {"riekf": "vtvl_nav.riekf:RIEKF", "ekf": "vtvl_nav.ekf:QuaternionEKF"}
+FILTERS = {
+    "riekf": "vtvl_nav.riekf:RIEKF",
+    "ekf": "vtvl_nav.ekf:QuaternionEKF",
+    "inekf": "vtvl_nav.inekf:InEKF",
+    "ukf": "vtvl_nav.ukf:UKF",
+}
 END_EVENTS = (END_EVENT,)  # as the node (vtvl_nav.nodes.common)
 INPUT_TOPICS = ("/clock", "/imu", "/baro", "/range", "/gnss/fix", "/gnss/vel", "/vehicle/events")
 
 
 def make_core(filter_name: str, cfg: NavConfig) -> FilterCore:
-    """A fresh filter core: ``"riekf"``, ``"ekf"`` or ``"package.module:Class"`` (constructed as ``Class(cfg)``)."""
+    """A fresh filter core: a name of :data:`FILTERS` or ``"package.module:Class"`` (constructed as ``Class(cfg)``)."""
     target = FILTERS.get(filter_name, filter_name)
     if ":" not in target:
         raise ValueError(f"unknown filter {filter_name!r}: choose from {sorted(FILTERS)} or give 'module:Class'")
