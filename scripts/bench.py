@@ -36,15 +36,15 @@ def main() -> int:
     v = bench.plant_rtf(repeat=max(a.repeat, 3), aero=False)
     print(f"plant, aero off   : {v['rtf_median']:7.0f}x real time")
     from vtvl_nav.bench import bench_core
-    from vtvl_nav.ekf import QuaternionEKF
-    from vtvl_nav.riekf import RIEKF
+    from vtvl_nav.registry import FILTERS, make_core
 
-    for name, core in (("riekf", RIEKF), ("ekf", QuaternionEKF)):
-        b = bench_core(core)
+    for name in FILTERS:
+        b = bench_core(lambda cfg, name=name: make_core(name, cfg), n=500 if name == "ukf" else 2000)
         print(
-            f"nav {name:5s}         : {b['predict_us']:6.1f} us/predict, {b['baro_update_us']:6.1f} us/baro update, "
-            f"{b['position_update_us']:6.1f} us/position update, {b['tick_flight_us']:6.1f} us/flight tick, "
-            f"{b['tick_us']:6.1f} us/pad tick   [target <= 1000 us per 20 ms tick]"
+            f"nav {name:5s}         : {b['predict_us']:7.1f} us/predict, {b['baro_update_us']:7.1f} us/baro update, "
+            f"{b['position_update_us']:7.1f} us/position update; flight tick {b['tick_flight_p50_us']:7.1f} / "
+            f"{b['tick_flight_p99_us']:7.1f} / {b['tick_flight_max_us']:7.1f} us (p50/p99/max), pad tick "
+            f"{b['tick_us']:7.1f} us   [target <= 1000 us per 20 ms tick]"
         )
     from vtvl_control.registry import CONTROLLERS
 

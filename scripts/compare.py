@@ -23,6 +23,7 @@ import _venv
 _venv.ensure()
 
 from vtvl_bringup.campaign import compare  # noqa: E402
+from vtvl_nav.registry import FILTERS  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", type=int, default=100, help="runs per controller (default 100)")
     ap.add_argument("--controllers", default="all", help="comma-separated names, or 'all' (default)")
-    ap.add_argument("--nav", choices=("truth", "riekf", "ekf"), default="truth", help="estimator in the loop")
+    ap.add_argument("--nav", choices=("truth", *FILTERS), default="truth", help="estimator in the loop")
     ap.add_argument("--scenario", choices=compare.SCENARIOS, default="dispersed")
     ap.add_argument("--sweep-runs", type=int, default=3, help="runs per wind speed of the sweep (0: no sweep)")
     ap.add_argument("--workers", type=int, help="local worker processes (default: one per core)")

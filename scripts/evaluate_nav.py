@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Re-run a navigation filter on a recorded bag and score it against /truth/odom.
 
-scripts/evaluate_nav.py BAG [--filter riekf|ekf|both|module:Class] [--out DIR] [--gnss | --no-gnss]
+scripts/evaluate_nav.py BAG [--filter riekf,ekf,inekf,ukf|all|both|module:Class] [--out DIR] [--gnss | --no-gnss]
 
 Prints a markdown metrics table (flight phase = liftoff to touchdown; NEES also on the pad) and writes
 PNG plots (errors with ±3σ from P, NEES with its χ² band, attitude error of each filter) and the table to
@@ -22,12 +22,15 @@ _venv.ensure()
 
 from vtvl_bringup.campaign import nav_eval  # noqa: E402
 from vtvl_common.params import ConfigError  # noqa: E402
+from vtvl_nav.registry import parse_filters  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("bag", help="bag directory (or its .mcap file); crash-truncated bags are fine")
-    ap.add_argument("--filter", default="both", help="riekf, ekf, both, or package.module:Class (default both)")
+    ap.add_argument(
+        "--filter", default="both", help="riekf, ekf, inekf, ukf (comma-separated), all, both, or package.module:Class"
+    )
     ap.add_argument("--out", default=None, help="output directory (default BAG/nav_eval)")
     g = ap.add_mutually_exclusive_group()
     g.add_argument("--gnss", dest="gnss", action="store_true", default=None, help="use the recorded GNSS fixes")
@@ -35,8 +38,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--dpi", type=int, default=110)
     a = ap.parse_args(argv)
-    filters = ["riekf", "ekf"] if a.filter == "both" else [a.filter]
     try:
+        filters = parse_filters(a.filter)
         res = nav_eval.evaluate_bag(a.bag, filters, gnss=a.gnss)
     except (FileNotFoundError, ValueError, ConfigError) as err:
         print(f"evaluate_nav.py: {err}", file=sys.stderr)

@@ -31,13 +31,14 @@ _venv.ensure()
 
 from vtvl_bringup.campaign import mission  # noqa: E402
 from vtvl_common.params import key_value  # noqa: E402
+from vtvl_nav.registry import FILTERS  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", type=int, default=100, help="dispersed missions (default 100)")
     ap.add_argument("--first-seed", type=int, default=0)
-    ap.add_argument("--nav", choices=("truth", "riekf", "ekf"), default="riekf", help="estimator in the loop")
+    ap.add_argument("--nav", choices=("truth", *FILTERS), default="riekf", help="estimator in the loop")
     ap.add_argument("--controller", default="lqr_d_td", help="control law (run_sil.py --list-controllers)")
     ap.add_argument("--guidance", choices=("trajectory", "ignition"), default="trajectory")
     ap.add_argument("--set", type=key_value, action="append", default=[], metavar="KEY=VALUE", help="nominal vehicle")

@@ -2,7 +2,7 @@
 """Monte Carlo navigation campaign on the in-process plant (no DDS): accuracy and NEES consistency per filter.
 
 scripts/nav_campaign.py [--runs N | --seed-list S ...] [--first-seed S] [--scenario NAME ...]
-                        [--filter riekf|ekf|both] [--workers N | --scheduler ADDRESS|local]
+                        [--filter riekf,ekf,inekf,ukf|all|both] [--workers N | --scheduler ADDRESS|local]
                         [--set key=value ...] [--out DIR] [--no-series]
 
 Scenarios: default, default+gnss, excited, excited+gnss (default: all four). Each seed flies the vehicle
@@ -27,6 +27,7 @@ _venv.ensure()
 
 from vtvl_bringup.campaign import nav as campaign  # noqa: E402
 from vtvl_common.params import key_value  # noqa: E402
+from vtvl_nav.registry import parse_filters  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -36,7 +37,9 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument("--seed-list", type=int, nargs="+", default=None)
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--scenario", nargs="+", default=list(campaign.SCENARIOS), choices=list(campaign.SCENARIOS))
-    ap.add_argument("--filter", default="both", help="riekf, ekf, both, or package.module:Class")
+    ap.add_argument(
+        "--filter", default="both", help="riekf, ekf, inekf, ukf (comma-separated), all, both, or package.module:Class"
+    )
     w = ap.add_mutually_exclusive_group()
     w.add_argument("--workers", type=int, default=None, help="process-pool size (0: run in this process)")
     w.add_argument("--scheduler", default=None, help="Dask scheduler address, or 'local' for a local cluster")
@@ -45,10 +48,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-series", action="store_true", help="do not store per-tick NEES series in the JSON")
     a = ap.parse_args(argv)
     seeds = a.seed_list if a.seed_list is not None else list(range(a.first_seed, a.first_seed + a.seeds))
-    filters = ["riekf", "ekf"] if a.filter == "both" else [a.filter]
     extra = dict(a.set)
     scenarios = [campaign.scenario(n, extra) for n in a.scenario]
     try:
+        filters = parse_filters(a.filter)
         for sc in scenarios:
             campaign.vehicle_for(sc)  # validate overrides before starting any worker
     except Exception as err:

@@ -29,11 +29,12 @@ from vtvl_bringup.campaign.runner import ClosedLoop, run_in_process  # noqa: E40
 from vtvl_common.params import from_flat, load_params_file  # noqa: E402
 from vtvl_common.quaternion import tilt_angle  # noqa: E402
 from vtvl_common.vehicle.config import VehicleConfig  # noqa: E402
+from vtvl_nav.registry import FILTERS  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("nav", choices=("truth", "riekf", "ekf"))
+    ap.add_argument("nav", choices=("truth", *FILTERS))
     ap.add_argument("runs", type=int)
     ap.add_argument("controllers", help="comma-separated names (run_sil.py --list-controllers)")
     a = ap.parse_args(argv)

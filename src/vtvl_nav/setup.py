@@ -17,12 +17,14 @@ setup(
     zip_safe=True,
     maintainer="VTVL SIL maintainers",
     maintainer_email="maintainers@vtvl-sil.invalid",
-    description="Navigation: right-invariant EKF, quaternion EKF baseline, pad alignment; nav nodes.",
+    description="Navigation: the paper's RIEKF, quaternion EKF, InEKF on SE2(3), UKF; pad alignment; nav nodes.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "vtvl_nav_riekf = vtvl_nav.nodes.riekf:main",
             "vtvl_nav_ekf = vtvl_nav.nodes.ekf:main",
+            "vtvl_nav_inekf = vtvl_nav.nodes.inekf:main",
+            "vtvl_nav_ukf = vtvl_nav.nodes.ukf:main",
             "vtvl_nav_truth = vtvl_nav.nodes.truth:main",
         ],
     },

@@ -140,6 +140,22 @@ def test_pad_heading_survey_error_is_drawn_from_the_filters_prior():
     assert C.run_nav_config(fixed, 11).site.pad_heading_rad == 0.25
 
 
+def test_a_poor_heading_scenario_is_off_by_its_magnitude_with_an_honest_prior():
+    """heading90+gnss: the surveyed heading is off by ±90° (both signs over the seeds), and the navigator is told
+    a 90° standard deviation; the plant is the excited flight with GNSS."""
+    sc = C.scenario("heading90+gnss")
+    errs = []
+    for seed in range(20):
+        cfg = C.run_nav_config(sc, seed)
+        assert cfg.site.pad_heading_std_rad == pytest.approx(math.radians(90.0))
+        assert abs(cfg.site.pad_heading_rad) == pytest.approx(math.radians(90.0))
+        errs.append(cfg.site.pad_heading_rad)
+    assert min(errs) < 0.0 < max(errs)
+    assert C.vehicle_for(sc).gnss.enabled and not C.vehicle_for(sc).aero_enabled
+    # the default scenarios keep the surveyed pad's prior
+    assert C.run_nav_config(C.scenario("default"), 3).site.pad_heading_std_rad == PAD_HEADING_STD_RAD
+
+
 def test_matched_pad_pseudo_measurements_describe_the_rigid_pad():
     """The plant holds the vehicle exactly still at the origin on the pad: the pseudo-measurements are exact,
     so the matched filter's stds are far below one IMU sample's velocity / position noise."""

@@ -9,24 +9,27 @@ import pytest
 
 from vtvl_bringup import paths
 from vtvl_bringup.campaign import nav as campaign
-from vtvl_nav import ekf, measurements, navigator, riekf
+from vtvl_nav import ekf, inekf, measurements, navigator, riekf, se23, ukf
 from vtvl_nav.navigator import Navigator
+from vtvl_nav.registry import FILTERS, make_core
 from vtvl_nav.warmup import warm_up
 from vtvl_sim.plant import Plant
 
 
 def _signatures() -> dict[str, int]:
     out = {}
-    for mod in (riekf, ekf, navigator, measurements):
+    for mod in (riekf, ekf, inekf, se23, ukf, navigator, measurements):
         for name, obj in vars(mod).items():
             if isinstance(obj, numba.core.registry.CPUDispatcher):
                 out[f"{mod.__name__}.{name}"] = len(obj.signatures)
     return out
 
 
-@pytest.mark.parametrize("filter_name", ["riekf", "ekf"])
+@pytest.mark.parametrize("filter_name", list(FILTERS))
 def test_warm_up_covers_a_real_flight_with_gnss(filter_name):
-    core = {"riekf": riekf.RIEKF, "ekf": ekf.QuaternionEKF}[filter_name]
+    def core(cfg):
+        return make_core(filter_name, cfg)
+
     sc = campaign.scenario("default+gnss", {"integration.max_time_s": 4.0})
     vehicle = campaign.vehicle_for(sc)
     cfg = campaign.run_nav_config(sc, 3, vehicle)

@@ -19,14 +19,15 @@ from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_nav.config import NavConfig
 from vtvl_nav.interface import BaroSample, ImuSample, Tick
 from vtvl_nav.navigator import Navigator, align_stationary
+from vtvl_nav.registry import FILTERS, make_core
 from vtvl_nav.riekf import RIEKF
 
 DEG = 180.0 / math.pi
 CFG = nav_config_for(VehicleConfig())
 
 
-def _run(ticks, cfg=CFG):
-    nav = Navigator(cfg, RIEKF(cfg))
+def _run(ticks, cfg=CFG, filt="riekf"):
+    nav = Navigator(cfg, make_core(filt, cfg))
     return nav, [nav.step(t) for t in ticks]
 
 
@@ -243,11 +244,11 @@ def test_align_stationary_covariance_correlates_tilt_and_horizontal_accel_bias()
     np.linalg.cholesky(P)
 
 
-def _nees_runs(seeds, vcfg, cfg):
+def _nees_runs(seeds, vcfg, cfg, filt="riekf"):
     out = []
     for seed in seeds:
         fl = fly(seed, vcfg)
-        _, states = _run(fl.ticks, cfg)
+        _, states = _run(fl.ticks, cfg, filt)
         e = _errors(fl, states)
         # airborne: up to the first ground contact (the legs' impact saturates the accelerometer)
         t_contact = fl.events.get("touchdown", math.inf)
@@ -258,10 +259,12 @@ def _nees_runs(seeds, vcfg, cfg):
 
 
 @pytest.mark.slow
-def test_nees_is_consistent_over_monte_carlo_flights():
+@pytest.mark.parametrize("filt", list(FILTERS))
+def test_nees_is_consistent_over_monte_carlo_flights(filt):
     """Monte Carlo over seeds with the biases drawn per run (turn-on) from the distribution the filter
     assumes: the average NEES over the M runs at each tick, M ε̄_k ~ χ²(9M), lies in its two-sided 95 %
-    interval at most ticks (Bar-Shalom et al. 2001, §5.4.2)."""
+    interval at most ticks (Bar-Shalom et al. 2001, §5.4.2). Every core: with small errors the four filters
+    must all be consistent (they differ where the errors are large, docs/navigation.md)."""
     v = VehicleConfig()
     v = replace(
         v,
@@ -271,7 +274,7 @@ def test_nees_is_consistent_over_monte_carlo_flights():
     )
     cfg = nav_config_for(v, **{"imu.accel_bias_prior_std_m_s2": 0.03})
     M = 6
-    nees = _nees_runs(range(M), v, cfg)
+    nees = _nees_runs(range(M), v, cfg, filt)
     anees = nees.mean(axis=0)
     lo, hi = chi2.ppf([0.025, 0.975], 9 * M) / M
     inside = np.mean((anees > lo) & (anees < hi))
@@ -321,17 +324,14 @@ def _state_arrays(s):
     return [s.t_s, s.p_n, s.v_n, s.q_nb, s.omega_b, s.accel_bias_b, s.gyro_bias_b, s.P]
 
 
-@pytest.mark.parametrize("filt", ["riekf", "ekf"])
+@pytest.mark.parametrize("filt", list(FILTERS))
 def test_rate_dividing_the_tick_publishes_the_core_state_bit_for_bit(filt):
     """200 Hz IMU at 50 Hz ticks: the last sample of each tick is at the tick time, so propagating the output to
     the tick time must change nothing — the estimates equal those of a Navigator that publishes the core's own
     state, bit for bit (tick stamps k·0.02 and sample stamps m/200 differ by round-off, which must not count)."""
-    from vtvl_nav.ekf import QuaternionEKF
-
-    make = RIEKF if filt == "riekf" else QuaternionEKF
     fl = cached_flight(0)
-    a = Navigator(CFG, make(CFG))
-    b = Navigator(CFG, make(CFG), propagate_output=False)
+    a = Navigator(CFG, make_core(filt, CFG))
+    b = Navigator(CFG, make_core(filt, CFG), propagate_output=False)
     for tick in fl.ticks:
         sa, sb = a.step(tick), b.step(tick)
         for xa, xb in zip(_state_arrays(sa), _state_arrays(sb), strict=True):

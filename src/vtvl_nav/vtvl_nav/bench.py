@@ -84,9 +84,10 @@ def bench_core(make_core: Callable[[NavConfig], FilterCore], cfg: NavConfig | No
     Returns
     -------
     dict
-        ``{"predict_us", "baro_update_us", "position_update_us", "tick_us", "tick_flight_us", "imu_per_tick",
-        "baro_per_tick"}``: ``tick_us`` is the mean over a pad phase (alignment, then ZUPTs), ``tick_flight_us``
-        over ticks after the alignment without pad pseudo-measurements (the flight cost).
+        ``{"predict_us", "baro_update_us", "position_update_us", "tick_us", "tick_flight_us", "tick_flight_p50_us",
+        "tick_flight_p99_us", "tick_flight_max_us", "imu_per_tick", "baro_per_tick"}``: ``tick_us`` is the mean over
+        a pad phase (alignment, then ZUPTs), ``tick_flight_*`` over 400 ticks after the alignment without pad
+        pseudo-measurements (the flight cost: mean, p50, p99, max).
     """
     cfg = cfg or NavConfig()
     core = make_core(cfg)
@@ -123,11 +124,15 @@ def bench_core(make_core: Callable[[NavConfig], FilterCore], cfg: NavConfig | No
         nav.step(tk)
     out["tick_us"] = (time.perf_counter() - t0) / len(ticks) * 1e6
     nav.mode = "flight"  # no pad pseudo-measurements: the flight cost
-    more = synthetic_ticks(cfg, n_ticks + 200, seed=1)[n_ticks:]
-    t0 = time.perf_counter()
-    for tk in more:
+    more = synthetic_ticks(cfg, n_ticks + 400, seed=1)[n_ticks:]
+    per = np.empty(len(more))
+    for i, tk in enumerate(more):
+        t0 = time.perf_counter()
         nav.step(tk)
-    out["tick_flight_us"] = (time.perf_counter() - t0) / len(more) * 1e6
+        per[i] = time.perf_counter() - t0
+    out["tick_flight_us"] = float(per.mean() * 1e6)
+    out["tick_flight_p50_us"], out["tick_flight_p99_us"] = (float(v) * 1e6 for v in np.percentile(per, [50, 99]))
+    out["tick_flight_max_us"] = float(per.max() * 1e6)
     out["imu_per_tick"] = len(ticks[-1].imu)
     out["baro_per_tick"] = len(ticks[-1].baro)
     return out

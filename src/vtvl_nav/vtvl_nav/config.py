@@ -104,6 +104,9 @@ class NavSiteConfig:
     latitude_rad: float = spec(52.0 * DEG, "rad", -math.pi / 2, math.pi / 2, "pad latitude (earth-rate compensation)")
     pad_longitude_rad: float = spec(0.0, "rad", -math.pi, math.pi, "pad longitude (GNSS fixes are geodetic)")
     pad_heading_rad: float = spec(0.0, "rad", -math.pi, math.pi, "known yaw on the pad (unobservable from accel)")
+    pad_heading_std_rad: float = spec(
+        1.0e-3, "rad", 1e-6, 3.2, "std of the known pad heading (a surveyed pad: 1 mrad; a poor compass: tens of deg)"
+    )
 
 
 @dataclass(frozen=True)

@@ -63,6 +63,7 @@ __all__ = [
     "H_VEL",
     "range_model",
     "white_noise_psd",
+    "imu_noise_psd4",
     "imu_noise_variances",
 ]
 
@@ -193,6 +194,19 @@ def white_noise_psd(std_per_sample: float, rate_hz: float) -> float:
         std ``σ``.
     """
     return float(std_per_sample) ** 2 / float(rate_hz)
+
+
+def imu_noise_psd4(imu_cfg) -> np.ndarray:
+    """``[N_g, N_a, σ_bg_walk², σ_ba_walk²]``: the continuous noise densities of the IMU model
+    (:func:`white_noise_psd` of the white noises, the squared bias random walks), as the cores' kernels take them."""
+    return np.array(
+        [
+            white_noise_psd(imu_cfg.gyro_noise_std_rad_s, imu_cfg.rate_hz),
+            white_noise_psd(imu_cfg.accel_noise_std_m_s2, imu_cfg.rate_hz),
+            imu_cfg.gyro_bias_walk_rad_s_sqrt_s**2,
+            imu_cfg.accel_bias_walk_m_s2_sqrt_s**2,
+        ]
+    )
 
 
 def imu_noise_variances(dt_s: float, imu_cfg) -> tuple[float, float, float, float]:

@@ -51,15 +51,15 @@ from numba import njit
 from vtvl_common.earth import G0_M_S2, earth_rate_n
 from vtvl_common.quaternion import mul, normalize, rotate_inv, shortest_arc
 
-from .config import NavConfig
+from .config import NavConfig, NavSiteConfig
 from .interface import ERR, FilterCore, NavState, Tick
 from .measurements import baro_dpdz, baro_height
 
 __all__ = ["Navigator", "align_stationary", "PAD_HEADING_STD_RAD", "BARO_FORCE_AFTER", "COUNTER_NAMES"]
 
-PAD_HEADING_STD_RAD = 1.0e-3
-"""Std of the known pad heading (yaw is unobservable from the accelerometer; no gyrocompassing with these
-gyros). A candidate for ``NavSiteConfig``; kept here until the schema has it."""
+PAD_HEADING_STD_RAD = NavSiteConfig().pad_heading_std_rad
+"""The default std of the known pad heading, ``site.pad_heading_std_rad`` (yaw is unobservable from the
+accelerometer; no gyrocompassing with these gyros)."""
 
 BARO_FORCE_AFTER = 25
 """Consecutive gated barometer (or rangefinder) samples (0.5 s at 50 Hz) after which one is applied without the
@@ -151,7 +151,7 @@ def align_stationary(
     L = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
     A = (L @ R) / g
     P = np.zeros((9, 9))
-    P[0:3, 0:3] = A @ sig_ba @ A.T + np.diag([(sf / g) ** 2, (sf / g) ** 2, PAD_HEADING_STD_RAD**2])
+    P[0:3, 0:3] = A @ sig_ba @ A.T + np.diag([(sf / g) ** 2, (sf / g) ** 2, cfg.site.pad_heading_std_rad**2])
     P[0:3, 3:6] = A @ sig_ba
     P[3:6, 0:3] = P[0:3, 3:6].T
     P[3:6, 3:6] = sig_ba
@@ -528,7 +528,7 @@ class Navigator:
         P[0:3, 0:3] = np.diag([sp**2, sp**2, sz**2])
         P[3:6, 3:6] = cfg.pad.zupt_velocity_std_m_s**2 * np.eye(3)
         if n == 0:  # no stationary data at all: priors
-            P[6:9, 6:9] = np.diag([0.1**2, 0.1**2, PAD_HEADING_STD_RAD**2])
+            P[6:9, 6:9] = np.diag([0.1**2, 0.1**2, cfg.site.pad_heading_std_rad**2])
             P[6:9, 9:12] = 0.0
             P[9:12, 6:9] = 0.0
             P[12:15, 12:15] = cfg.imu.gyro_bias_prior_std_rad_s**2 * np.eye(3)
@@ -597,7 +597,7 @@ class Navigator:
                 q = np.array([1.0, 0.0, 0.0, 0.0])
             P = np.diag(
                 [1.0] * 6
-                + [0.1**2, 0.1**2, PAD_HEADING_STD_RAD**2]
+                + [0.1**2, 0.1**2, cfg.site.pad_heading_std_rad**2]
                 + [cfg.imu.accel_bias_prior_std_m_s2**2] * 3
                 + [cfg.imu.gyro_bias_prior_std_rad_s**2] * 3
             )

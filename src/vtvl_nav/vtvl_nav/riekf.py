@@ -29,7 +29,7 @@ from vtvl_common.ranging import BEAM_DOWN_B
 
 from .config import NavConfig
 from .interface import ERR, UpdateResult
-from .measurements import H_POS, H_VEL, baro_dpdz, baro_pressure, range_model, white_noise_psd
+from .measurements import H_POS, H_VEL, baro_dpdz, baro_pressure, imu_noise_psd4, range_model
 
 __all__ = [
     "RIEKF",
@@ -328,15 +328,7 @@ class RIEKF:
 
     def __init__(self, cfg: NavConfig):
         self.cfg = cfg
-        imu = cfg.imu
-        self._psd4 = np.array(
-            [
-                white_noise_psd(imu.gyro_noise_std_rad_s, imu.rate_hz),
-                white_noise_psd(imu.accel_noise_std_m_s2, imu.rate_hz),
-                imu.gyro_bias_walk_rad_s_sqrt_s**2,
-                imu.accel_bias_walk_m_s2_sqrt_s**2,
-            ]
-        )
+        self._psd4 = imu_noise_psd4(cfg.imu)
         self._earth_n = earth_rate_n(cfg.site.latitude_rad)
         self._g = G0_M_S2
         s = cfg.site

@@ -78,6 +78,8 @@ __all__ = [
 
 END_EVENTS = (END_EVENT,)
 EXCITED_OPEN_LOOP = {"moment_amplitude_nm": (0.004, -0.003, 0.0005), "moment_frequency_hz": 1.3}
+SPIN_OPEN_LOOP = {"moment_amplitude_nm": (0.004, -0.003, 0.012), "moment_frequency_hz": 0.25}
+MISSION_CLOSED_LOOP = {"nav": "riekf", "controller": "lqr_d_td", "guidance": "trajectory"}
 
 
 @dataclass(frozen=True)
@@ -88,6 +90,12 @@ class Scenario:
     overrides: dict[str, Any] = field(default_factory=dict)
     open_loop: dict[str, Any] = field(default_factory=dict)
     nav_overrides: dict[str, Any] = field(default_factory=dict)
+    #: a poor initial heading: the surveyed heading is off by ± this (sign from the seed) and the navigator is told
+    #: so (``site.pad_heading_std_rad`` = this): an honest prior at one sigma
+    heading_error_rad: float = 0.0
+    #: fly the closed loop (``ClosedLoop`` keywords: ``nav``, ``controller``, ``guidance``) instead of ``open_loop``;
+    #: the filters under test run beside the flight's own navigator on the same ticks
+    closed_loop: dict[str, Any] = field(default_factory=dict)
 
 
 SCENARIOS: dict[str, Scenario] = {
@@ -101,6 +109,26 @@ SCENARIOS: dict[str, Scenario] = {
     "tumble": Scenario(
         "tumble", {"wind.speed_m_s": 4.0, "wind.turbulence_intensity_m_s": 0.8}, dict(EXCITED_OPEN_LOOP)
     ),
+    # issue 8: where an invariant filter should differ from the error-state ones
+    **{
+        f"heading{d}+gnss": Scenario(
+            f"heading{d}+gnss",
+            {"aero_enabled": False, "gnss.enabled": True},
+            dict(EXCITED_OPEN_LOOP),
+            heading_error_rad=math.radians(d),
+        )
+        for d in (30, 90, 150)
+    },
+    # a minute on the pad before the ascent (docs/navigation.md: the ESKF gains spurious heading information)
+    "padhold60": Scenario("padhold60", {"integration.pad_hold_s": 60.0, "integration.max_time_s": 120.0}),
+    # the full controlled flight: ascent, the coast, the landing burn and touchdown (guidance and control fly it
+    # on the RIEKF), with a 3 m/s wind
+    "mission": Scenario("mission", {"wind.speed_m_s": 3.0}, closed_loop=dict(MISSION_CLOSED_LOOP)),
+    "mission+gnss": Scenario(
+        "mission+gnss", {"wind.speed_m_s": 3.0, "gnss.enabled": True}, closed_loop=dict(MISSION_CLOSED_LOOP)
+    ),
+    # rates near the gyro's range (34.9 rad/s): a roll sweep spins the vehicle up, aerodynamics off
+    "spin": Scenario("spin", {"aero_enabled": False}, dict(SPIN_OPEN_LOOP)),
 }
 
 
@@ -109,7 +137,14 @@ def scenario(name: str, extra_overrides: dict[str, Any] | None = None) -> Scenar
     if name not in SCENARIOS:
         raise ValueError(f"unknown scenario {name!r}: choose from {sorted(SCENARIOS)}")
     s = SCENARIOS[name]
-    return Scenario(s.name, {**s.overrides, **(extra_overrides or {})}, dict(s.open_loop), dict(s.nav_overrides))
+    return Scenario(
+        s.name,
+        {**s.overrides, **(extra_overrides or {})},
+        dict(s.open_loop),
+        dict(s.nav_overrides),
+        s.heading_error_rad,
+        dict(s.closed_loop),
+    )
 
 
 @dataclass(frozen=True)
@@ -125,21 +160,28 @@ class RunSpec:
 _HEADING_STREAM = 0x9AD5  # entropy tag of the pad-heading survey stream (independent of the plant's)
 
 
-def pad_heading_survey_error(seed: int) -> float:
-    """The run's error of the surveyed pad heading, rad: ``N(0, PAD_HEADING_STD_RAD²)`` from ``[seed, tag]``."""
+def pad_heading_survey_error(seed: int, fixed_magnitude_rad: float = 0.0) -> float:
+    """The run's error of the surveyed pad heading, rad, from ``[seed, tag]``: ``N(0, PAD_HEADING_STD_RAD²)``, or
+    ``± fixed_magnitude_rad`` (the sign drawn) when that is positive."""
     from vtvl_nav.navigator import PAD_HEADING_STD_RAD
 
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), _HEADING_STREAM]))
-    return float(PAD_HEADING_STD_RAD * rng.standard_normal())
+    n = float(rng.standard_normal())
+    if fixed_magnitude_rad > 0.0:
+        return math.copysign(float(fixed_magnitude_rad), n)
+    return float(PAD_HEADING_STD_RAD * n)
 
 
 def run_nav_config(sc: Scenario, seed: int, vehicle: VehicleConfig | None = None) -> NavConfig:
     """The navigation parameters of one run: :func:`nav_config` of the scenario's vehicle with the scenario's
     ``nav_overrides`` and the run's surveyed pad heading (the plant's heading, 0, plus
-    :func:`pad_heading_survey_error`) unless the scenario sets ``site.pad_heading_rad``."""
+    :func:`pad_heading_survey_error`) unless the scenario sets ``site.pad_heading_rad``; a scenario with a
+    ``heading_error_rad`` also sets ``site.pad_heading_std_rad`` to it."""
     vehicle = vehicle_for(sc) if vehicle is None else vehicle
     over = dict(sc.nav_overrides)
-    over.setdefault("site.pad_heading_rad", pad_heading_survey_error(seed))
+    over.setdefault("site.pad_heading_rad", pad_heading_survey_error(seed, sc.heading_error_rad))
+    if sc.heading_error_rad > 0.0:
+        over.setdefault("site.pad_heading_std_rad", float(sc.heading_error_rad))
     return nav_config(vehicle, over)
 
 
@@ -227,14 +269,25 @@ def fly(sc: Scenario, seed: int, filters: Sequence[str]) -> dict[str, Any]:
         ``truth`` (``t_s``, ``p_n``, ``v_n``, ``q_nb`` at the tick stamps), ``events`` (list of plant Events),
         ``est`` {filter: stacked NavStates (see :func:`vtvl_bringup.campaign.nav_eval.run_navigator`)}, ``nav_cfg``.
     """
-    from vtvl_bringup.campaign.nav_eval import _stack, make_core
+    from vtvl_bringup.campaign.nav_eval import _stack
     from vtvl_nav.navigator import Navigator
+    from vtvl_nav.registry import make_core
     from vtvl_sim.plant import Plant
 
     vehicle = vehicle_for(sc)
     nav_cfg = run_nav_config(sc, seed, vehicle)
     plant = Plant.from_config(vehicle, paths.config_dir(), seed)
-    commander = OpenLoopCommander(from_flat(OpenLoopConfig, sc.open_loop, source="scenario")) if sc.open_loop else None
+    if sc.closed_loop:
+        from vtvl_bringup.campaign.runner import ClosedLoop
+
+        cl = dict(sc.closed_loop)
+        commander = ClosedLoop(
+            vehicle, cl.pop("nav"), cl.pop("controller"), nav_cfg=nav_cfg, config_dir=paths.config_dir(), **cl
+        )
+    elif sc.open_loop:
+        commander = OpenLoopCommander(from_flat(OpenLoopConfig, sc.open_loop, source="scenario"))
+    else:
+        commander = None
     navs = {f: Navigator(nav_cfg, make_core(f, nav_cfg)) for f in filters}
     states: dict[str, list] = {f: [] for f in filters}
     ts, ps, vs, qs, events = [], [], [], [], []

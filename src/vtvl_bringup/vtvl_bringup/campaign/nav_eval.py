@@ -22,7 +22,6 @@ folder itself) when present — the parameters the node ran with — else
 
 from __future__ import annotations
 
-import importlib
 import math
 import os
 from collections.abc import Callable, Iterator, Sequence
@@ -52,6 +51,7 @@ from vtvl_nav.evaluation import (
 )
 from vtvl_nav.gnss import gnss_sample
 from vtvl_nav.interface import FilterCore, NavState, Tick
+from vtvl_nav.registry import FILTERS, make_core
 from vtvl_nav.ticks import TickAssembler
 
 __all__ = [
@@ -72,24 +72,8 @@ __all__ = [
     "plot_evaluation",
 ]
 
-#: filter name -> "module:Class" of its core (a "module:Class" string is accepted as a name as well)
-FILTERS = {
-    "riekf": "vtvl_nav.riekf:RIEKF",
-    "ekf": "vtvl_nav.ekf:QuaternionEKF",
-    "inekf": "vtvl_nav.inekf:InEKF",
-    "ukf": "vtvl_nav.ukf:UKF",
-}
 END_EVENTS = (END_EVENT,)  # as the node (vtvl_nav.nodes.common)
 INPUT_TOPICS = ("/clock", "/imu", "/baro", "/range", "/gnss/fix", "/gnss/vel", "/vehicle/events")
-
-
-def make_core(filter_name: str, cfg: NavConfig) -> FilterCore:
-    """A fresh filter core: a name of :data:`FILTERS` or ``"package.module:Class"`` (constructed as ``Class(cfg)``)."""
-    target = FILTERS.get(filter_name, filter_name)
-    if ":" not in target:
-        raise ValueError(f"unknown filter {filter_name!r}: choose from {sorted(FILTERS)} or give 'module:Class'")
-    mod, cls = target.split(":", 1)
-    return getattr(importlib.import_module(mod), cls)(cfg)
 
 
 # -- configuration --------------------------------------------------------------------------------------------

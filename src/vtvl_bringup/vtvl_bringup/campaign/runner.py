@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from vtvl_common.vehicle.config import VehicleConfig
+from vtvl_nav.registry import FILTERS
 from vtvl_sim.plant import Plant
 from vtvl_sim.summary import FlightSummary
 
@@ -136,7 +137,7 @@ class ClosedLoop:
     ----------
     vehicle : VehicleConfig
         Validated vehicle (motor paths absolute or relative to ``config_dir``).
-    nav : {"truth", "riekf", "ekf"} or "package.module:Class"
+    nav : {"truth", "riekf", "ekf", "inekf", "ukf"} or "package.module:Class"
         The estimator (``truth``: /truth/odom passed through, as ``vtvl_nav_truth``).
     controller : str
         A :mod:`vtvl_control.registry` name (or ``package.module:Class``).
@@ -169,13 +170,13 @@ class ClosedLoop:
         guidance_overrides=None,
     ):
         from vtvl_bringup.campaign.nav import NodeTicks
-        from vtvl_bringup.campaign.nav_eval import make_core
         from vtvl_bringup.launch.nav_tuning import nav_config
         from vtvl_common.params import from_flat
         from vtvl_control.config import ControlConfig
         from vtvl_control.design import VehicleDesign
         from vtvl_control.registry import make_loop
         from vtvl_nav.navigator import Navigator
+        from vtvl_nav.registry import make_core
 
         self.vehicle = vehicle
         self.nav_kind = nav
@@ -219,7 +220,7 @@ class ClosedLoop:
             if s is None or round(s.t_s * 1e9) != t_ns:
                 raise RuntimeError(f"navigation produced no estimate for tick {t_ns * 1e-9:.3f} s")
             p, v, q, w = as_sent(s.p_n, s.v_n, s.q_nb, s.omega_b)
-            degraded = s.mode == "degraded" and self.nav_kind in ("riekf", "ekf")
+            degraded = s.mode == "degraded" and self.nav_kind in FILTERS
         nav = NavInput(t_ns * 1e-9, p, v, q, w, float(out.actuators.wheel_speed_rad_s), degraded)
         sp = _default_setpoint()
         if self.guidance is not None:

@@ -24,6 +24,7 @@ from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_common.vehicle.motor import EngError, load_eng
 from vtvl_control import registry as control_registry
 from vtvl_control.config import ControlConfig
+from vtvl_nav.registry import FILTERS
 from vtvl_sim.config import SimRunConfig
 from vtvl_sim.plant import Plant
 
@@ -31,8 +32,10 @@ EXIT_OK, EXIT_FAIL, EXIT_CONFIG, EXIT_GRAPH, EXIT_ABORT = 0, 1, 2, 3, 4
 #: --controller choices: none (zero command, no lockstep partner), open_loop (a command profile node), then
 #: every control law of vtvl_control (or package.module:Class, run by vtvl_control_plugin)
 CONTROLLERS = ("none", "open_loop", *(c for c in control_registry.CONTROLLERS if c != "none"))
-NAVS = ("none", "truth", "riekf", "ekf")
-NAV_EXECUTABLES = {"truth": "vtvl_nav_truth", "riekf": "vtvl_nav_riekf", "ekf": "vtvl_nav_ekf"}
+#: --nav choices: the filter cores (vtvl_nav.registry.FILTERS), each its own node vtvl_nav_<name>
+FILTER_NAVS = tuple(FILTERS)
+NAVS = ("none", "truth", *FILTER_NAVS)
+NAV_EXECUTABLES = {"truth": "vtvl_nav_truth", **{f: f"vtvl_nav_{f}" for f in FILTER_NAVS}}
 #: every topic the recorder takes (DESIGN.md §5)
 RECORDED_TOPICS = {
     "/clock": "rosgraph_msgs/msg/Clock",
@@ -116,7 +119,9 @@ def prepare(opts: SilOptions) -> Prepared:
         )
     if is_feedback(opts.controller) and opts.nav == "none":
         raise ConfigError(
-            "--controller", "", f"{opts.controller} flies on /nav/odom: choose an estimator with --nav truth|riekf|ekf"
+            "--controller",
+            "",
+            f"{opts.controller} flies on /nav/odom: choose an estimator with --nav " + "|".join(NAVS[1:]),
         )
     if opts.nav not in NAVS:
         raise ConfigError("--nav", "", f"unknown navigation {opts.nav!r}; choose from {NAVS}")
@@ -168,11 +173,11 @@ def prepare(opts: SilOptions) -> Prepared:
     # the nav gives up on a tick's missing samples well before the sim gives up on the nav
     nav = nav_config(vehicle, {"lockstep.sample_timeout_s": 0.5 * opts.lockstep_timeout_s, **opts.nav_overrides})
     for key, carried in (("gnss.enabled", vehicle.gnss.enabled), ("range.enabled", vehicle.rangefinder.enabled)):
-        if opts.nav in ("riekf", "ekf") and getattr(nav, key.split(".")[0]).enabled and not carried:
+        if opts.nav in FILTER_NAVS and getattr(nav, key.split(".")[0]).enabled and not carried:
             raise ConfigError(
                 "--nav-set", key, f"the filter expects a sensor the vehicle does not carry ({key.split('.')[0]})"
             )
-    if opts.nav in ("riekf", "ekf") and nav.lockstep.sample_timeout_s >= opts.lockstep_timeout_s:
+    if opts.nav in FILTER_NAVS and nav.lockstep.sample_timeout_s >= opts.lockstep_timeout_s:
         raise ConfigError(
             "--nav-set",
             "lockstep.sample_timeout_s",
@@ -190,7 +195,7 @@ def prepare(opts: SilOptions) -> Prepared:
         except ValueError as exc:
             raise ConfigError("--controller", "", str(exc)) from None
         ctrl_flat = {**flatten(ctrl), **{f"vehicle.{k}": v for k, v in flatten(vehicle).items()}}
-        ctrl_flat["use_nav_status"] = opts.nav in ("riekf", "ekf")
+        ctrl_flat["use_nav_status"] = opts.nav in FILTER_NAVS
         ctrl_flat["use_setpoint"] = opts.guidance != "none"
     guid_flat: dict[str, Any] = {}
     if opts.guidance != "none":
@@ -252,7 +257,7 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     recorded.update(GNSS_TOPICS if prep.vehicle.gnss.enabled else {})
     recorded.update(RANGE_TOPICS if prep.vehicle.rangefinder.enabled else {})
     recorded.update(NAV_TOPICS if with_nav else {})
-    recorded.update(FILTER_TOPICS if opts.nav in ("riekf", "ekf") else {})
+    recorded.update(FILTER_TOPICS if opts.nav in FILTER_NAVS else {})
     recorded.update(GUIDANCE_TOPICS if with_guid else {})
     run_params = dict(prep.params["run"])
     run_params.update(
