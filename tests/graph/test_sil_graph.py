@@ -22,6 +22,7 @@ from vtvl_bringup.launch import sil
 from vtvl_bringup.launch.open_loop import OpenLoopCommander, OpenLoopConfig
 from vtvl_bringup.record import bag as bagmod
 from vtvl_common.params import from_flat
+from vtvl_nav.registry import FILTERS
 
 pytestmark = pytest.mark.graph
 ROOT = Path(__file__).resolve().parents[2]
@@ -239,7 +240,7 @@ def test_signal_mid_run_leaves_no_process_and_a_readable_bag(tmp_path, sig, code
     assert counts.get("/clock", 0) > 10 and counts.get("/truth/odom", 0) > 10
 
 
-@pytest.mark.parametrize("nav", ["riekf", "ekf"])
+@pytest.mark.parametrize("nav", list(FILTERS))
 def test_nav_node_publishes_every_tick_and_equals_the_replay_evaluation(tmp_path, nav):
     from vtvl_bringup.campaign import nav_eval
 

@@ -17,7 +17,13 @@ Scenarios (:data:`SCENARIOS`): ``default`` — the shipped vehicle, ballistic (s
 ``excited`` — an open-loop moment sweep u = (0.004, −0.003, 0.0005) N·m · sin(2π·1.3 Hz·t) for attitude
 motion, aerodynamics off (without a controller the unstable finless airframe would tumble); each also
 ``+gnss`` with the receiver on; ``tumble`` — the sweep with wind 4 m/s, turbulence 0.8 m/s and
-aerodynamics on: the uncontrolled vehicle tumbles (a stress test, rates up to ~13 rad/s).
+aerodynamics on: the uncontrolled vehicle tumbles (a stress test, rates up to ~13 rad/s). Where the four cores
+should differ (issue 8): ``heading30|90|150+gnss`` — ``excited+gnss`` with the surveyed heading off by ±30°, ±90°,
+±150° and the navigator told so (``site.pad_heading_std_rad`` = the error: an honest one-sigma prior);
+``padhold60`` — a minute on the pad before the ascent; ``mission`` and ``mission+gnss`` — the full controlled
+flight (``ClosedLoop``: trajectory guidance and ``lqr_d_td`` on the RIEKF, wind 3 m/s; the filters under test run
+beside the flight's own on the same ticks); ``spin`` — a roll sweep to ~28 rad/s of the gyro's 34.9, aerodynamics
+off.
 
 Monte Carlo of the pad heading (:func:`pad_heading_survey_error`): the plant stands the vehicle at heading 0
 exactly, and the navigator is told the pad heading with a stated uncertainty
@@ -501,14 +507,15 @@ def campaign_table(result: dict[str, Any]) -> str:
     """Markdown table of :func:`aggregate` (one row per scenario and filter)."""
     agg = result["aggregate"]
     lines = [
-        "| scenario | filter | runs | att RMS [deg] | att max worst / median [deg] | vert p RMS [m] | vert v RMS [m/s] "
+        "| scenario | filter | runs | att RMS [deg] | heading RMS [deg] | att max worst / median [deg] | vert p RMS [m] "
+        "| vert v RMS [m/s] "
         "| horiz p RMS [m] | horiz v RMS [m/s] | ANEES time avg [95 % bounds] | ticks with ANEES in χ²(9M)/M 95 % "
         "| median ANEES | run-mean NEES [95 % CI] |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for a in agg.values():
         lines.append(
-            f"| {a['scenario']} | {a['filter']} | {a['runs']} | {_f(a['att_rms_deg'])} | "
+            f"| {a['scenario']} | {a['filter']} | {a['runs']} | {_f(a['att_rms_deg'])} | {_f(a['heading_rms_deg'])} | "
             f"{_f(a['att_max_deg'])} / {_f(a['att_max_deg_median_run'])} | {_f(a['pos_vert_rms_m'])} | "
             f"{_f(a['vel_vert_rms_m_s'])} | {_f(a['pos_horiz_rms_m'])} | {_f(a['vel_horiz_rms_m_s'])} | "
             f"{_f(a.get('anees_time_avg'), '.2f')} [{_f(a.get('anees_time_avg_lo'), '.2f')}, "
