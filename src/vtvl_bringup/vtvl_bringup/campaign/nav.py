@@ -507,8 +507,8 @@ def campaign_table(result: dict[str, Any]) -> str:
     """Markdown table of :func:`aggregate` (one row per scenario and filter)."""
     agg = result["aggregate"]
     lines = [
-        "| scenario | filter | runs | att RMS [deg] | heading RMS [deg] | att max worst / median [deg] | vert p RMS [m] "
-        "| vert v RMS [m/s] "
+        "| scenario | filter | runs | att RMS [deg] | heading RMS [deg] | att max worst / median [deg] "
+        "| vert p RMS [m] | vert v RMS [m/s] "
         "| horiz p RMS [m] | horiz v RMS [m/s] | ANEES time avg [95 % bounds] | ticks with ANEES in χ²(9M)/M 95 % "
         "| median ANEES | run-mean NEES [95 % CI] |",
         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
