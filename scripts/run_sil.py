@@ -135,7 +135,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--realtime", action="store_true", help="free-running mode paced by the wall clock")
     ap.add_argument("--plot", action="store_true", help="write PNG plots of the bag into <run dir>/plots")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument(
+        "--fault",
+        action="append",
+        default=[],
+        metavar="SPEC",
+        help="inject a fault TARGET:KIND[=SIZE]@START[+DURATION], repeatable ('--fault help' lists; docs/faults.md)",
+    )
     a = ap.parse_args(argv)
+    if "help" in a.fault:
+        from vtvl_common import faults
+
+        print(faults.__doc__.strip() + "\n\nTargets and kinds:\n" + faults.describe_kinds())
+        return 0
     a.nav, a.guidance = sil.resolve_defaults(a.controller, a.nav, a.guidance)
     if a.list_controllers:
         print("\n".join(sil.CONTROLLERS))
@@ -169,6 +181,7 @@ def main(argv: list[str] | None = None) -> int:
         wall_timeout_s=a.wall_timeout,
         realtime=a.realtime,
         progress=not a.quiet and sys.stderr.isatty(),
+        faults=list(a.fault),
     )
     rc, summary = sil.run(opts)
     if rc == sil.EXIT_CONFIG:

@@ -36,3 +36,6 @@ class SimRunConfig:
     realtime: bool = spec(False, "", doc="free-running mode: ticks paced by the wall clock, inputs not awaited")
     summary_path: str = spec("", "", doc="write the flight summary JSON here at the end ('' = don't)")
     progress_interval_s: float = spec(1.0, "s", 0.0, 3600.0, "sim-time interval of PROGRESS lines on stdout (0: none)")
+    faults: str = spec(
+        "", "", doc="injected faults, ';'-separated TARGET:KIND[=SIZE]@START[+DURATION] (docs/faults.md)"
+    )

@@ -22,6 +22,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from vtvl_common.faults import parse_faults
 from vtvl_common.geodesy import enu_to_geodetic
 from vtvl_common.lockstep import Barrier
 from vtvl_common.params import ConfigError
@@ -31,6 +32,7 @@ from vtvl_common.ros.params import declare_schema, read_schema
 from vtvl_common.ros.qos import LOCKSTEP_QOS
 from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_sim.config import SimRunConfig
+from vtvl_sim.faults import SensorFaults
 from vtvl_sim.plant import Plant
 from vtvl_sim.summary import FlightSummary
 from vtvl_sim.tick_inputs import CMD, MOTOR, NAV, resolve_inputs
@@ -155,11 +157,12 @@ class SimNode(Node):
         rc = self.run_cfg
         config_dir = Path(rc.config_dir) if rc.config_dir else Path.cwd()
         plant = Plant.from_config(self.cfg, config_dir, rc.seed)
+        faults = SensorFaults(parse_faults([f for f in rc.faults.split(";") if f.strip()]), self.cfg, rc.seed)
         self.summary = FlightSummary(self.cfg)
         if not self._wait_for_graph():
             return EXIT_GRAPH
         wall0 = time.monotonic()
-        out = plant.initial_output()
+        out = self._faulty(faults, plant.initial_output(), 0)
         k, next_progress, aborted = 0, 0.0, False
         fire = False
         while True:
@@ -197,7 +200,7 @@ class SimNode(Node):
             if not ok:
                 aborted = True
                 break
-            out = plant.step(cmd, fire, fire_offset)
+            out = self._faulty(faults, plant.step(cmd, fire, fire_offset), (k + 1) * self.tick_ns)
             k += 1
         if rc.recorder_window_ticks > 0:  # let the recorder take the last tick before we go
             last = k * self.tick_ns
@@ -209,6 +212,22 @@ class SimNode(Node):
             Path(rc.summary_path).write_text(json.dumps(result, indent=2))
         self.get_logger().info(self.summary.one_line(result))
         return EXIT_ABORT if aborted else 0
+
+    def _faulty(self, faults: SensorFaults, out, t_ns: int):
+        """The output through the injected sensor faults; each fault's start and end is a /vehicle/events entry."""
+        if not faults:
+            return out
+        n = len(faults.records)
+        out = faults.apply(out)
+        for r in faults.records[n:]:
+            self._event(
+                round(r["t_s"] * 1e9),
+                f"fault_{r['what']}",
+                f"injected fault {r['fault']}: {r['what']}",
+                dict(r),
+                level=1,
+            )
+        return out
 
     def _inputs(self, t_ns: int, fire: bool) -> tuple[np.ndarray, bool, bool, float]:
         """Wait for tick ``t_ns``'s inputs; returns (moment command, fire latch, keep going, fire offset s)."""

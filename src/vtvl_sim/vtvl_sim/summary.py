@@ -27,6 +27,7 @@ class FlightSummary:
         self.sim_time_s = 0.0
         self.events: list[dict[str, Any]] = []
         self.faults: list[dict[str, Any]] = []
+        self.injected: list[dict[str, Any]] = []  # injected faults' start and end (vtvl_sim.faults)
         self.touchdown: dict[str, Any] | None = None  # values of the first contact
         self.end: dict[str, Any] | None = None  # values of the flight_end event
         self.end_reason = "running"
@@ -63,6 +64,8 @@ class FlightSummary:
         self.events.append(rec)
         if name == "fault":
             self.faults.append(rec)
+        elif name in ("fault_start", "fault_end"):
+            self.injected.append(rec)
         elif name == "touchdown":
             self.touchdown = rec["values"]
         elif name == vd.END_EVENT:
@@ -107,6 +110,7 @@ class FlightSummary:
             "wall_time_s": wall_time_s,
             "real_time_factor": self.sim_time_s / wall_time_s if wall_time_s > 0 else None,
             "faults": self.faults,
+            "injected_faults": self.injected,
             "events": self.events,
         }
         res.update(extra)

@@ -41,11 +41,18 @@ class InProcessResult:
     outputs: list[Any] = field(default_factory=list)
 
 
-def iter_outputs(plant: Plant, commander: Any | None, vehicle: VehicleConfig) -> Iterator[Any]:
+def iter_outputs(
+    plant: Plant, commander: Any | None, vehicle: VehicleConfig, faults: Any | None = None
+) -> Iterator[Any]:
     """The plant's tick outputs, commanded in the sim node's order: output k, then the tick-k command
-    (``commander.step(t_k)``, stamps built as the sim builds them), then the step to k+1."""
+    (``commander.step(t_k)``, stamps built as the sim builds them), then the step to k+1. ``faults``: a
+    :class:`vtvl_sim.faults.SensorFaults` every output goes through first, as in the sim node."""
     tick_ns = round(vehicle.integration.tick_s * 1e9)  # stamps exactly as the graph's sim node makes them
-    out = plant.initial_output()
+
+    def through(o):
+        return faults.apply(o) if faults else o
+
+    out = through(plant.initial_output())
     k, fire = 0, False
     while True:
         yield out
@@ -62,7 +69,7 @@ def iter_outputs(plant: Plant, commander: Any | None, vehicle: VehicleConfig) ->
             if f and not fire and len(res) > 2:
                 offset = float(res[2])  # the fire instant inside this tick (guidance)
             fire = fire or bool(f)
-        out = plant.step(np.asarray(cmd, dtype=float), fire, offset)
+        out = through(plant.step(np.asarray(cmd, dtype=float), fire, offset))
         k += 1
 
 
@@ -74,6 +81,7 @@ def run_in_process(
     keep_outputs: bool = False,
     on_tick: Callable[[Any], None] | None = None,
     initial_state: dict[str, Any] | None = None,
+    faults: list[str] | None = None,
 ) -> InProcessResult:
     """Fly one flight in this process.
 
@@ -91,6 +99,8 @@ def run_in_process(
         Called with each tick's output (progress, custom logging).
     initial_state : dict, optional
         Keyword arguments of :meth:`vtvl_sim.plant.Plant.set_state` (a start in the air).
+    faults : list of str, optional
+        Fault specs (:mod:`vtvl_common.faults`); the sensor faults act on the outputs as in the sim node.
     """
     plant = Plant.from_config(vehicle, Path(config_dir or Path.cwd()), seed)
     if initial_state is not None:
@@ -98,7 +108,11 @@ def run_in_process(
     summary = FlightSummary(vehicle)
     ts, ps, vs, qs, ws, outs = [], [], [], [], [], []
     wall0 = time.perf_counter()
-    for out in iter_outputs(plant, commander, vehicle):
+    from vtvl_common.faults import parse_faults
+    from vtvl_sim.faults import SensorFaults
+
+    injector = SensorFaults(parse_faults(faults or []), vehicle, seed)
+    for out in iter_outputs(plant, commander, vehicle, injector):
         tr = out.truth
         ts.append(tr.t_s)
         ps.append(tr.p_n)
@@ -110,6 +124,8 @@ def run_in_process(
         summary.update(out)
         if on_tick is not None:
             on_tick(out)
+    for r in injector.records:  # as the sim node reports them (/vehicle/events)
+        summary.add_event(r["t_s"], f"fault_{r['what']}", f"injected fault {r['fault']}: {r['what']}", dict(r))
     res = summary.finish(wall_time_s=time.perf_counter() - wall0)
     return InProcessResult(res, np.array(ts), np.array(ps), np.array(vs), np.array(qs), np.array(ws), outs)
 

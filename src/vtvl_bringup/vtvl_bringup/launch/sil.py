@@ -19,6 +19,7 @@ from vtvl_bringup import paths
 from vtvl_bringup.launch.launcher import DomainLease, Graph, executable
 from vtvl_bringup.launch.nav_tuning import nav_config
 from vtvl_bringup.launch.open_loop import OpenLoopConfig
+from vtvl_common.faults import FaultSpecError, parse_faults
 from vtvl_common.params import ConfigError, flatten, from_flat, load_params_file, params_yaml
 from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_common.vehicle.motor import EngError, load_eng
@@ -100,6 +101,7 @@ class SilOptions:
     start_timeout_s: float = 60.0  # a node compiling its kernels on a cold cache takes ~10-20 s
     realtime: bool = False
     progress: bool = True
+    faults: list[str] = field(default_factory=list)  # --fault SPEC (docs/faults.md), after the config files' own
 
 
 @dataclass
@@ -163,8 +165,16 @@ def prepare(opts: SilOptions) -> Prepared:
     except ValueError as exc:
         raise ConfigError(str(sources[-1]), "", str(exc)) from None
     ol = from_flat(OpenLoopConfig, opts.open_loop, source="--open-loop")
+    fault_specs = [(str(src), f) for src in opts.config_files for f in config_faults(src)]
+    fault_specs += [("--fault", f) for f in opts.faults]
+    for where, text in fault_specs:
+        try:
+            parse_faults([text])
+        except FaultSpecError as exc:
+            raise ConfigError(where, "faults", str(exc)) from None
     run = SimRunConfig(
         seed=opts.seed,
+        faults=";".join(t for _w, t in fault_specs),
         lockstep_timeout_s=opts.lockstep_timeout_s,
         on_timeout=opts.on_timeout,
         start_timeout_s=opts.start_timeout_s,
@@ -212,6 +222,22 @@ def prepare(opts: SilOptions) -> Prepared:
         "vtvl_guidance": guid_flat,
     }
     return Prepared(vehicle, sources, params)
+
+
+def config_faults(path: str | Path) -> list[str]:
+    """The top-level ``faults:`` list of a run config file (fault specs, docs/faults.md); [] if it has none."""
+    import yaml
+
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError):
+        return []  # load_params_file has already named the problem
+    items = doc.get("faults", []) if isinstance(doc, dict) else []
+    if items is None:
+        return []
+    if not isinstance(items, list) or not all(isinstance(x, str) for x in items):
+        raise ConfigError(str(path), "faults", "must be a list of fault specs (strings)")
+    return items
 
 
 def is_feedback(controller: str) -> bool:

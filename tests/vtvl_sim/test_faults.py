@@ -1,0 +1,157 @@
+"""Sensor faults (issue 9): the spec grammar and its errors, and each kind against the fault-free run of the same
+seed (the fault changes exactly the samples it should, by exactly what it should, deterministically)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.stats import binom, chi2
+
+from vtvl_bringup import paths
+from vtvl_bringup.campaign.runner import run_in_process
+from vtvl_common.faults import FaultSpecError, parse_fault, parse_faults
+from vtvl_common.vehicle.config import VehicleConfig
+
+T0, T1 = 0.6, 1.4  # the fault window (on the pad: every sensor reads, nothing moves)
+
+
+def _vehicle():
+    v = VehicleConfig()
+    v = replace(v, integration=replace(v.integration, max_time_s=2.0), gnss=replace(v.gnss, enabled=True))
+    return v
+
+
+def _fly(faults=(), seed=3):
+    return run_in_process(_vehicle(), seed, None, paths.config_dir(), keep_outputs=True, faults=list(faults))
+
+
+@pytest.fixture(scope="module")
+def clean():
+    return _fly()
+
+
+def _samples(res, kind):
+    return [s for o in res.outputs for s in getattr(o, kind)]
+
+
+def _in(t):
+    return T0 <= t < T1
+
+
+# ---------------------------------------------------------------------------------------------------- grammar
+def test_the_grammar_and_its_errors():
+    f = parse_fault("gyro.z:bias=0.05@3.0+2.0")
+    assert (f.target, f.kind, f.size, f.start_s, f.duration_s, f.axis, f.sensor) == (
+        "gyro.z",
+        "bias",
+        0.05,
+        3.0,
+        2.0,
+        2,
+        "gyro",
+    )
+    f = parse_fault("baro:stuck@apogee+0.5")
+    assert f.start_event == "apogee" and f.offset_s == 0.5 and f.duration_s == math.inf and f.size is None
+    f = parse_fault("baro:off@apogee+0.5+1")
+    assert f.offset_s == 0.5 and f.duration_s == 1.0
+    f = parse_fault("range:delayed@landing_ignition-0.2")
+    assert f.offset_s == -0.2 and f.size == pytest.approx(0.1)  # the documented default
+    assert f.start_time({}) is None and f.start_time({"landing_ignition": 7.0}) == pytest.approx(6.8)
+    assert f.active(6.9, {"landing_ignition": 7.0}) and not f.active(6.7, {"landing_ignition": 7.0})
+    for bad, words in [
+        ("baro:melt@1", "no fault 'melt'"),
+        ("moon:off@1", "unknown target"),
+        ("baro.z:off@1", "only gyro and accel"),
+        ("baro:off@sunrise", "unknown event"),
+        ("baro:stuck=2@1", "takes no size"),
+        ("baro:intermittent=1.5@1", "probability"),
+        ("baro:off@1+0", "duration"),
+        ("baro:off", "cannot parse"),
+        ("landing_motor:weak=1.2@0", "impulse factor"),
+    ]:
+        with pytest.raises(FaultSpecError, match=words) as err:
+            parse_fault(bad)
+        assert bad in str(err.value)  # names the spec
+    with pytest.raises(FaultSpecError, match="not injected yet"):
+        parse_faults(["gimbal:stuck@1"])
+
+
+# ---------------------------------------------------------------------------------------------------- kinds
+def test_off_stuck_nan_touch_exactly_the_window(clean):
+    ref = _samples(clean, "baro")
+    off = _samples(_fly([f"baro:off@{T0}+{T1 - T0}"]), "baro")
+    assert [s for s in ref if not _in(s.t_s)] == off  # the rest bit for bit
+    stuck = _samples(_fly([f"baro:stuck@{T0}+{T1 - T0}"]), "baro")
+    last = [s.pressure_pa for s in ref if s.t_s < T0][-1]
+    assert [s.t_s for s in stuck] == [s.t_s for s in ref]  # fresh stamps
+    assert all(s.pressure_pa == last for s in stuck if _in(s.t_s))
+    assert [s for s in stuck if not _in(s.t_s)] == [s for s in ref if not _in(s.t_s)]
+    nan = _samples(_fly([f"gnss:nan@{T0}+{T1 - T0}"]), "gnss")
+    inside = [s for s in nan if _in(s.t_s)]
+    assert inside and all(np.isnan(s.p_n).all() and np.isnan(s.v_n).all() for s in inside)
+    assert all(np.isfinite(s.p_n).all() for s in nan if not _in(s.t_s))
+
+
+def test_a_bias_on_one_axis_is_added_to_that_axis_only(clean):
+    ref = _samples(clean, "imu")
+    out = _samples(_fly([f"gyro.z:bias=0.05@{T0}+{T1 - T0}"]), "imu")
+    assert len(out) == len(ref)
+    for a, b in zip(out, ref, strict=True):
+        d = np.asarray(a.gyro_rad_s) - np.asarray(b.gyro_rad_s)
+        np.testing.assert_allclose(d, [0.0, 0.0, 0.05 if _in(b.t_s) else 0.0], atol=1e-15)
+        np.testing.assert_array_equal(a.accel_m_s2, b.accel_m_s2)
+
+
+def test_noise_times_ten_has_the_variance_it_says(clean):
+    v = _vehicle()
+    ref = _samples(clean, "imu")
+    out = _samples(_fly([f"accel:noise=10@{T0}+{T1 - T0}"]), "imu")
+    d = np.array([np.asarray(a.accel_m_s2) - b.accel_m_s2 for a, b in zip(out, ref, strict=True) if _in(b.t_s)]).ravel()
+    # the added noise is N(0, (10² - 1) σ²): its sample variance against χ²(n) two-sided 99.9 %
+    s2 = (10.0**2 - 1.0) * v.imu.accel_noise_std_m_s2**2
+    lo, hi = chi2.ppf([0.0005, 0.9995], d.size) / d.size
+    assert lo < np.mean(d**2) / s2 < hi
+
+
+def test_intermittent_drops_the_stated_fraction_and_delayed_loses_nothing(clean):
+    ref = _samples(clean, "imu")
+    n_in = sum(_in(s.t_s) for s in ref)
+    out = _samples(_fly([f"gyro:intermittent=0.5@{T0}+{T1 - T0}"]), "imu")
+    kept = sum(_in(s.t_s) for s in out)
+    lo, hi = binom.ppf([0.0005, 0.9995], n_in, 0.5)
+    assert lo <= kept <= hi and kept < n_in
+    res = _fly([f"baro:delayed=0.1@{T0}+{T1 - T0}"])
+    rb = _samples(clean, "baro")
+    got = _samples(res, "baro")
+    assert sorted(s.t_s for s in got) == [s.t_s for s in rb]  # nothing lost, stamps unchanged
+    for o in res.outputs:  # each delayed sample arrives in the output whose window holds t + 0.1
+        for s in o.baro:
+            due = s.t_s + (0.1 if _in(s.t_s) else 0.0)
+            assert o.t_s - 0.02 - 1e-9 < due <= o.t_s + 1e-9 or o.done
+
+
+def test_garbage_is_wild_and_an_event_start_follows_the_event(clean):
+    v = _vehicle()
+    out = _samples(_fly([f"gyro:garbage@{T0}+{T1 - T0}"]), "imu")
+    g = np.array([s.gyro_rad_s for s in out if _in(s.t_s)])
+    assert np.abs(g).max() > v.imu.gyro_range_rad_s and np.abs(g).max() <= 10 * v.imu.gyro_range_rad_s
+    # an event start: the fault begins at the event's time plus the offset (here liftoff never comes: no fault)
+    res = _fly(["baro:off@liftoff+0.1"])
+    assert _samples(res, "baro") == _samples(clean, "baro") and not res.summary["injected_faults"]
+
+
+def test_faults_are_deterministic_and_leave_the_truth_alone(clean):
+    spec = [f"gyro:intermittent=0.3@{T0}+{T1 - T0}", f"accel:noise=5@{T0}"]
+    a, b = _fly(spec), _fly(spec)
+    for x, y in zip(_samples(a, "imu"), _samples(b, "imu"), strict=True):
+        assert x.t_s == y.t_s
+        np.testing.assert_array_equal(x.gyro_rad_s, y.gyro_rad_s)
+        np.testing.assert_array_equal(x.accel_m_s2, y.accel_m_s2)
+    np.testing.assert_array_equal(a.p_n, clean.p_n)
+    np.testing.assert_array_equal(a.q_nb, clean.q_nb)
+    rec = a.summary["injected_faults"]
+    assert [(r["name"], r["values"]["fault"]) for r in rec][:2] == [("fault_start", spec[0]), ("fault_start", spec[1])]
+    assert any(r["name"] == "fault_end" and r["t_s"] == pytest.approx(T1) for r in rec)
