@@ -155,3 +155,41 @@ def test_faults_are_deterministic_and_leave_the_truth_alone(clean):
     rec = a.summary["injected_faults"]
     assert [(r["name"], r["values"]["fault"]) for r in rec][:2] == [("fault_start", spec[0]), ("fault_start", spec[1])]
     assert any(r["name"] == "fault_end" and r["t_s"] == pytest.approx(T1) for r in rec)
+
+
+# ------------------------------------------------------------------------------------------------ landing motor
+def _motor_flight(faults, fire_at=3.0):
+    from vtvl_bringup.launch.open_loop import OpenLoopCommander, OpenLoopConfig
+    from vtvl_common.params import from_flat
+
+    v = VehicleConfig()
+    v = replace(v, integration=replace(v.integration, max_time_s=fire_at + 4.0), aero_enabled=False)
+    cmd = OpenLoopCommander(from_flat(OpenLoopConfig, {"fire_landing_at_s": fire_at}, source="test"))
+    res = run_in_process(v, 1, cmd, paths.config_dir(), keep_outputs=True, faults=list(faults))
+    ev = {e["name"]: e for e in res.summary["events"]}
+    return res, ev
+
+
+def test_landing_motor_faults_change_the_burn_as_they_say():
+    from vtvl_common.vehicle.motor import load_motors
+
+    v = VehicleConfig()
+    _, landing = load_motors(v, paths.config_dir())
+    _, ev = _motor_flight([])
+    t_ig, t_bo = ev["landing_ignition"]["t_s"], ev["landing_burnout"]["t_s"]
+    assert t_bo - t_ig == pytest.approx(landing.burn_time_s)
+    _, late = _motor_flight(["landing_motor:late=0.25@0"])
+    assert late["landing_ignition"]["t_s"] - t_ig == pytest.approx(0.25, abs=1e-9)
+    _, dud = _motor_flight(["landing_motor:none@0"])
+    assert "landing_ignition" not in dud and "no ignition" in dud["landing_fire_command"]["message"]
+    _, short = _motor_flight(["landing_motor:early_burnout=0.5@0"])
+    assert short["landing_burnout"]["t_s"] - short["landing_ignition"]["t_s"] == pytest.approx(
+        0.5 * landing.burn_time_s + 1e-3
+    )
+    weak = landing.scaled(0.9)
+    assert weak.total_impulse_ns == pytest.approx(0.9 * landing.total_impulse_ns)
+    cut = landing.truncated(0.5)
+    assert cut.total_impulse_ns < landing.total_impulse_ns
+    assert cut.total_impulse_ns == pytest.approx(
+        float(np.interp(0.5 * landing.burn_time_s, landing.time_s, landing.cum_impulse_ns)), rel=1e-3
+    )

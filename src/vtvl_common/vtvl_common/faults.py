@@ -97,7 +97,7 @@ KINDS: dict[str, dict[str, tuple[str | None, float | None, str]]] = {
 
 
 #: the targets whose faults the sim injects today (issue 9 is adding the rest); the others parse but are refused
-IMPLEMENTED = frozenset(SENSORS)
+IMPLEMENTED = frozenset((*SENSORS, "landing_motor"))
 
 
 class FaultSpecError(ValueError):

@@ -156,8 +156,9 @@ class SimNode(Node):
     def run(self) -> int:
         rc = self.run_cfg
         config_dir = Path(rc.config_dir) if rc.config_dir else Path.cwd()
-        plant = Plant.from_config(self.cfg, config_dir, rc.seed)
-        faults = SensorFaults(parse_faults([f for f in rc.faults.split(";") if f.strip()]), self.cfg, rc.seed)
+        specs = parse_faults([f for f in rc.faults.split(";") if f.strip()])
+        plant = Plant.from_config(self.cfg, config_dir, rc.seed, faults=specs)
+        faults = SensorFaults(specs, self.cfg, rc.seed)
         self.summary = FlightSummary(self.cfg)
         if not self._wait_for_graph():
             return EXIT_GRAPH

@@ -209,6 +209,10 @@ class Plant:
         Seed of the IMU, baro, wind and GNSS random generators.
     gravity_m_s2 : float
         Gravity; only tests change it (e.g. 0 for torque-free motion). Not a vehicle parameter.
+    faults : list of FaultSpec, optional
+        Injected faults (:mod:`vtvl_common.faults`); the plant acts on the landing motor's (``late``: ignition
+        ``SIZE`` s later; ``none``: no ignition; ``weak``: the curve times ``SIZE``; ``early_burnout``: thrust
+        ends after ``SIZE`` of the burn). A motor fault is a property of the motor: its START does not matter.
     """
 
     def __init__(
@@ -219,9 +223,22 @@ class Plant:
         seed: int,
         *,
         gravity_m_s2: float = G0,
+        faults=None,
     ):
         self.cfg = cfg
         self.ascent = ascent
+        self._landing_late_s, self._landing_dud = 0.0, False
+        for f in faults or ():
+            if f.target != "landing_motor" or landing is None:
+                continue
+            if f.kind == "weak":
+                landing = landing.scaled(f.size)
+            elif f.kind == "early_burnout":
+                landing = landing.truncated(f.size)
+            elif f.kind == "late":
+                self._landing_late_s += f.size
+            elif f.kind == "none":
+                self._landing_dud = True
         self.landing = landing
         it = cfg.integration
         self.tick_s = float(it.tick_s)
@@ -420,10 +437,14 @@ class Plant:
 
         if fire_landing and not self._landing_latched:
             self._landing_latched = True
-            if self.landing is not None:
+            if self.landing is not None and self._landing_dud:
+                events.append(
+                    Event(t0, "landing_fire_command", "landing motor fired: no ignition (injected fault)", {})
+                )
+            elif self.landing is not None:
                 off = float(fire_offset_s) if math.isfinite(fire_offset_s) else 0.0
                 t_fire = t0 + min(max(off, 0.0), self.tick_s * (1.0 - 1e-9))
-                t_ig = t_fire + self.cfg.landing_motor.ignition_delay_s
+                t_ig = t_fire + self.cfg.landing_motor.ignition_delay_s + self._landing_late_s
                 self._P[dyn.P_T_IGN_L] = t_ig
                 self._t_landing_burnout = t_ig + self.landing.burn_time_s
                 self._pending += [(t_ig, "landing_ignition"), (t_ig + self.landing.burn_time_s, "landing_burnout")]

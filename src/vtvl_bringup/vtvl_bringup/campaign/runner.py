@@ -102,16 +102,17 @@ def run_in_process(
     faults : list of str, optional
         Fault specs (:mod:`vtvl_common.faults`); the sensor faults act on the outputs as in the sim node.
     """
-    plant = Plant.from_config(vehicle, Path(config_dir or Path.cwd()), seed)
+    from vtvl_common.faults import parse_faults
+    from vtvl_sim.faults import SensorFaults
+
+    specs = parse_faults(faults or [])
+    plant = Plant.from_config(vehicle, Path(config_dir or Path.cwd()), seed, faults=specs)
     if initial_state is not None:
         plant.set_state(**initial_state)
     summary = FlightSummary(vehicle)
     ts, ps, vs, qs, ws, outs = [], [], [], [], [], []
     wall0 = time.perf_counter()
-    from vtvl_common.faults import parse_faults
-    from vtvl_sim.faults import SensorFaults
-
-    injector = SensorFaults(parse_faults(faults or []), vehicle, seed)
+    injector = SensorFaults(specs, vehicle, seed)
     for out in iter_outputs(plant, commander, vehicle, injector):
         tr = out.truth
         ts.append(tr.t_s)

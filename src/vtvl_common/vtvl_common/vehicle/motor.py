@@ -192,6 +192,30 @@ class EngMotor:
             _readonly(cumulative_impulse(self.time_s, thrust)),
         )
 
+    def truncated(self, fraction: float, tail_s: float = 1e-3) -> EngMotor:
+        """The same motor whose thrust ends after ``fraction`` of its burn (an early burnout, a fault): the curve up
+        to ``t_c = fraction · burn_time_s``, then down to zero over ``tail_s``. Propellant mass unchanged (the mass
+        model spends it over the shortened impulse)."""
+        if not 0.0 < fraction < 1.0:
+            raise ValueError(f"burn fraction must be in (0, 1), got {fraction}")
+        t_c = fraction * self.burn_time_s
+        keep = self.time_s < t_c
+        f_c = float(np.interp(t_c, self.time_s, self.thrust_n))
+        t = np.concatenate([self.time_s[keep], [t_c, t_c + tail_s]])
+        f = np.concatenate([self.thrust_n[keep], [f_c, 0.0]])
+        return EngMotor(
+            self.name,
+            self.manufacturer,
+            self.diameter_m,
+            self.length_m,
+            self.delays,
+            self.propellant_mass_kg,
+            self.loaded_mass_kg,
+            _readonly(t),
+            _readonly(f),
+            _readonly(cumulative_impulse(t, f)),
+        )
+
     @property
     def burn_time_s(self) -> float:
         """Time of the last curve point (burnout), s."""
