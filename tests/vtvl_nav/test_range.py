@@ -215,28 +215,39 @@ def test_ticks_wait_for_the_range_readings_only_when_the_rangefinder_is_used():
         assert [(s.t_s, s.range_m) for s in tick.range] == [(0.02, 1.25)]
 
 
-def test_a_persistent_range_offset_is_forced_in_after_the_barometers_run_of_gated_samples():
-    """The barometer's recovery rule: BARO_FORCE_AFTER gated readings in a row leave the state alone (exactly as
-    missing readings), the next one is applied without the gate and moves the height toward it."""
+def test_a_persistent_range_offset_is_rejected_while_the_barometer_is_healthy_and_forced_in_without_it():
+    """The recovery rule: BARO_FORCE_AFTER gated readings in a row leave the state alone (exactly as missing
+    readings). The next one is rejected too while the barometer has been accepted within HEALTHY_WITHIN_S (then the
+    rangefinder, not the filter, is wrong: ``range_rejected``); with the barometer silent it is applied without the
+    gate (``range_forced``) and moves the height toward it, so a filter that has drifted can recover."""
     from vtvl_nav.navigator import BARO_FORCE_AFTER
 
     fl = cached_flight(0)
     _, clean = _run(fl.ticks)
     ks = [i for i, s in enumerate(clean) if s.mode == "flight" and 1.0 < fl.p_n[i][2] < 10.0 and fl.v_n[i][2] > 0]
     n = BARO_FORCE_AFTER
-    bad, removed = list(fl.ticks), list(fl.ticks)
-    for k in ks[: n + 1]:  # consecutive ticks, one reading each, all 2 m long
-        (r0,) = fl.ticks[k].range
-        bad = _replace_range(bad, k, [RangeSample(r0.t_s, r0.range_m + 2.0)])
-        removed = _replace_range(removed, k, [])
-    _, b = _run(bad)
-    _, r = _run(removed)
-    before, at = ks[n - 1], ks[n]
-    assert (b[before].counters["range_gated"], b[before].counters["range_forced"]) == (n, 0)
-    assert (b[at].counters["range_gated"], b[at].counters["range_forced"]) == (n, 1)
-    for i in range(before + 1):
-        np.testing.assert_array_equal(b[i].p_n, r[i].p_n)
-        np.testing.assert_array_equal(b[i].P, r[i].P)
-    # forced in: the height moves toward the reading, by the gain of a 2 cm reading on a ~5 mm estimate
-    dz = b[at].p_n[2] - r[at].p_n[2]
-    assert 0.02 < dz < 2.0
+    for baro in (True, False):
+        ticks = list(fl.ticks)
+        if not baro:  # the barometer silent from the first bad reading on
+            ticks = [Tick(t.t_s, list(t.imu), [] if i >= ks[0] else list(t.baro), list(t.gnss), list(t.range))
+                     for i, t in enumerate(ticks)]  # fmt: skip
+        bad, removed = list(ticks), list(ticks)
+        for k in ks[: n + 1]:  # consecutive ticks, one reading each, all 2 m long
+            (r0,) = ticks[k].range
+            bad = _replace_range(bad, k, [RangeSample(r0.t_s, r0.range_m + 2.0)])
+            removed = _replace_range(removed, k, [])
+        _, b = _run(bad)
+        _, r = _run(removed)
+        before, at = ks[n - 1], ks[n]
+        assert (b[before].counters["range_gated"], b[before].counters["range_forced"]) == (n, 0)
+        for i in range(before + 1):
+            np.testing.assert_array_equal(b[i].p_n, r[i].p_n)
+            np.testing.assert_array_equal(b[i].P, r[i].P)
+        if baro:
+            assert (b[at].counters["range_rejected"], b[at].counters["range_forced"]) == (1, 0)
+            np.testing.assert_array_equal(b[at].p_n, r[at].p_n)  # rejected: as if missing
+        else:
+            assert (b[at].counters["range_rejected"], b[at].counters["range_forced"]) == (0, 1)
+            # forced in: the height moves toward the reading, by the gain of a 2 cm reading on a ~5 mm estimate
+            dz = b[at].p_n[2] - r[at].p_n[2]
+            assert 0.02 < dz < 2.0

@@ -57,10 +57,10 @@ def test_the_grammar_and_its_errors():
     assert f.start_event == "apogee" and f.offset_s == 0.5 and f.duration_s == math.inf and f.size is None
     f = parse_fault("baro:off@apogee+0.5+1")
     assert f.offset_s == 0.5 and f.duration_s == 1.0
-    f = parse_fault("range:delayed@landing_ignition-0.2")
-    assert f.offset_s == -0.2 and f.size == pytest.approx(0.1)  # the documented default
-    assert f.start_time({}) is None and f.start_time({"landing_ignition": 7.0}) == pytest.approx(6.8)
-    assert f.active(6.9, {"landing_ignition": 7.0}) and not f.active(6.7, {"landing_ignition": 7.0})
+    f = parse_fault("range:delayed@landing_ignition+0.2")
+    assert f.offset_s == 0.2 and f.size == pytest.approx(0.1)  # the documented default
+    assert f.start_time({}) is None and f.start_time({"landing_ignition": 7.0}) == pytest.approx(7.2)
+    assert f.active(7.3, {"landing_ignition": 7.0}) and not f.active(7.1, {"landing_ignition": 7.0})
     for bad, words in [
         ("baro:melt@1", "no fault 'melt'"),
         ("moon:off@1", "unknown target"),
@@ -71,6 +71,7 @@ def test_the_grammar_and_its_errors():
         ("baro:off@1+0", "duration"),
         ("baro:off", "cannot parse"),
         ("landing_motor:weak=1.2@0", "impulse factor"),
+        ("range:off@landing_ignition-0.2", "cannot be negative"),
     ]:
         with pytest.raises(FaultSpecError, match=words) as err:
             parse_fault(bad)

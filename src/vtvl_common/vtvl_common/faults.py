@@ -5,9 +5,10 @@
 * ``TARGET``: a sensor (``gyro``, ``accel``, ``baro``, ``gnss``, ``range``, or one axis: ``gyro.x``, ``accel.z``), an
   actuator (``gimbal``, ``wheel``), the landing motor (``landing_motor``) or a node (``nav``, ``guidance``,
   ``control``). :data:`KINDS` lists the kinds each target takes, with the meaning and default of ``SIZE``.
-* ``START``: a sim time in seconds (``3.2``) or a flight event with an optional signed offset (``apogee+0.5``,
-  ``landing_ignition-0.1``; events: :data:`EVENTS`). For an event start the *first* signed number is its offset: a
-  duration then follows as a second one (``apogee+0.5+1.0``: from 0.5 s after apogee for 1 s; ``apogee+0+2``).
+* ``START``: a sim time in seconds (``3.2``) or a flight event with an optional offset (``apogee+0.5``; events:
+  :data:`EVENTS`). For an event start the *first* ``+number`` is its offset: a duration then follows as a second one
+  (``apogee+0.5+1.0``: from 0.5 s after apogee for 1 s; ``apogee+0+2``). The offset cannot be negative: the sim
+  learns of an event when it happens (to act before the landing ignition, start at ``landing_fire_command``).
 * ``DURATION``: seconds the fault lasts (default: to the end of the flight).
 
 Examples: ``baro:stuck@apogee+0.5``, ``gyro.z:bias=0.05@3.0+2.0``, ``landing_motor:weak=0.9@0``,
@@ -41,6 +42,7 @@ EVENTS = (
     "ascent_ignition",
     "ascent_burnout",
     "apogee",
+    "landing_fire_command",
     "landing_ignition",
     "landing_burnout",
     "touchdown",
@@ -188,6 +190,8 @@ def parse_fault(text: str) -> FaultSpec:
         if ev["ev"] not in EVENTS:
             raise _fail(s, f"unknown event {ev['ev']!r}; events: {', '.join(EVENTS)}")
         start_s, start_event, offset = None, ev["ev"], float(ev["off"] or 0.0)
+        if offset < 0.0:
+            raise _fail(s, f"an offset from {ev['ev']} cannot be negative: the sim learns of an event when it happens")
     else:
         start_s, start_event, offset = float(start), None, 0.0
         if start_s < 0:

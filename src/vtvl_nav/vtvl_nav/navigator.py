@@ -27,7 +27,12 @@ stamp: IMU, then barometer, then rangefinder), GNSS fixes after them:
   from the accelerometer (``|f| > g + pad.liftoff_accel_margin_m_s2`` for ``pad.liftoff_samples``
   consecutive samples), then mode ``"flight"``;
 * barometer χ² gate (``baro_gated``; after :data:`BARO_FORCE_AFTER` consecutive gated samples the next
-  one is applied without the gate, ``baro_forced``, so a filter that has drifted can recover);
+  one is applied without the gate, ``baro_forced``, so a filter that has drifted can recover — unless the other
+  height sensor, the rangefinder, has been accepted within :data:`HEALTHY_WITHIN_S`: then the filter is not the
+  one that is wrong, and the reading stays rejected, ``baro_rejected``; the same rule the other way round);
+* frozen sensors (issue 9): :data:`FROZEN_AFTER` bit-identical consecutive readings of a noisy sensor are not a
+  measurement — a stuck sensor — and its readings are dropped while they stay identical (``imu_frozen``,
+  ``baro_frozen``, ``range_frozen``, ``gnss_frozen``); a frozen IMU leaves the tick without samples (degraded);
 * rangefinder (if ``cfg.range.enabled``), in flight only (on the pad the barometer and the pad
   pseudo-measurements hold the height; the rangefinder's lever arm is that of the landing CG): readings of
   ``±inf`` (no return, too close) are skipped and counted (``range_no_return``), NaN readings dropped
@@ -63,7 +68,14 @@ accelerometer; no gyrocompassing with these gyros)."""
 
 BARO_FORCE_AFTER = 25
 """Consecutive gated barometer (or rangefinder) samples (0.5 s at 50 Hz) after which one is applied without the
-gate."""
+gate (unless the other height sensor is healthy, :data:`HEALTHY_WITHIN_S`)."""
+
+HEALTHY_WITHIN_S = 0.5
+"""A height sensor accepted by the gate within this many seconds is healthy: the other is then not forced."""
+
+FROZEN_AFTER = 10
+"""Bit-identical consecutive readings (white noise makes two equal readings practically impossible) after which a
+sensor counts as frozen (stuck) and its readings are dropped until they change."""
 
 _PAD_Z_VAR_M2 = 1.0e4
 """Variance given to the vertical component of the pad-position pseudo-measurement (no information: the
@@ -91,6 +103,12 @@ COUNTER_NAMES = (
     "range_no_return",
     "range_gated",
     "range_forced",
+    "baro_rejected",
+    "range_rejected",
+    "imu_frozen",
+    "baro_frozen",
+    "range_frozen",
+    "gnss_frozen",
     "degraded_ticks",
 )
 
@@ -262,6 +280,8 @@ class Navigator:
         self._lift_run = 0
         self._lift_run_t = 0.0
         self._gated_run = {"baro": 0, "range": 0}  # consecutive gated samples per sensor (BARO_FORCE_AFTER)
+        self._accepted_t = {"baro": -math.inf, "range": -math.inf}  # last reading the gate let through
+        self._same: dict[str, tuple[object, int]] = {}  # last reading and its run of identical repeats
         self._omega_b = np.zeros(3)
         self._omega_stale = False
         self._hist: deque[tuple[float, np.ndarray, np.ndarray]] = deque()
@@ -346,6 +366,8 @@ class Navigator:
         finite, clipped, fnorm = _imu_check(gyro, accel, self.cfg.imu.accel_range_m_s2)
         if not (finite and math.isfinite(t)):
             self.counters["imu_nonfinite"] += 1
+            return 0, False
+        if self._frozen("imu", (*gyro.tolist(), *accel.tolist())):
             return 0, False
         if self._t_last_imu is not None and t <= self._t_last_imu:
             self.counters["imu_stale"] += 1
@@ -434,23 +456,47 @@ class Navigator:
         if not (math.isfinite(t) and math.isfinite(p)) or p <= 0.0:
             self.counters["baro_nonfinite"] += 1
             return
+        if self._frozen("baro", p):
+            return
         if not self.initialized:
             self._baro_align.append(p)
             return
-        forced = self._gated_run["baro"] >= BARO_FORCE_AFTER
+        forced = self._force("baro", "range", t)
         res = self.core.update_baro(p, self._baro_var, math.inf if forced else self.cfg.baro.gate_chi2)
-        self._count_gate("baro", forced, res.accepted)
+        self._count_gate("baro", forced, res.accepted, t)
 
-    def _count_gate(self, kind: str, forced: bool, accepted: bool) -> None:
+    def _frozen(self, kind: str, value) -> bool:
+        """Whether this reading repeats the last :data:`FROZEN_AFTER` − 1 bit for bit (a stuck sensor; counted)."""
+        last, n = self._same.get(kind, (None, 0))
+        n = n + 1 if value == last else 1
+        self._same[kind] = (value, n)
+        if n >= FROZEN_AFTER:
+            self.counters[f"{kind}_frozen"] += 1
+            return True
+        return False
+
+    def _force(self, kind: str, other: str, t: float) -> bool:
+        """The recovery rule: force the next reading after :data:`BARO_FORCE_AFTER` gated ones, unless the other
+        height sensor is healthy (then this one is rejected: ``<kind>_rejected``)."""
+        if self._gated_run[kind] < BARO_FORCE_AFTER:
+            return False
+        if t - self._accepted_t[other] <= HEALTHY_WITHIN_S:
+            self.counters[f"{kind}_rejected"] += 1
+            return False
+        return True
+
+    def _count_gate(self, kind: str, forced: bool, accepted: bool, t: float) -> None:
         """Counters and the run of gated samples behind the recovery rule (:data:`BARO_FORCE_AFTER`)."""
         if forced:
             self.counters[f"{kind}_forced"] += 1
             self._gated_run[kind] = 0
+            self._accepted_t[kind] = t
         elif not accepted:
             self.counters[f"{kind}_gated"] += 1
             self._gated_run[kind] += 1
         else:
             self._gated_run[kind] = 0
+            self._accepted_t[kind] = t
 
     def _on_range(self, s) -> None:
         t = float(s.t_s)
@@ -463,18 +509,22 @@ class Navigator:
         if math.isinf(r):
             self.counters["range_no_return"] += 1
             return
-        forced = self._gated_run["range"] >= BARO_FORCE_AFTER
+        if self._frozen("range", r):
+            return
+        forced = self._force("range", "baro", t)
         gate = math.inf if forced else self.cfg.range.gate_chi2
         res = self.core.update_range(r, self._range_var, self.range_lever_b(t), gate)
         if not math.isfinite(res.nis):  # the estimate's beam does not reach the ground: nothing to compare
             self.counters["range_no_return"] += 1
         else:
-            self._count_gate("range", forced, res.accepted)
+            self._count_gate("range", forced, res.accepted, t)
 
     def _on_gnss(self, s) -> None:
         t = float(s.t_s)
         if not _finite(t, s.p_n, s.v_n, s.p_cov, s.v_cov):
             self.counters["gnss_nonfinite"] += 1
+            return
+        if self._frozen("gnss", (*np.asarray(s.p_n, dtype=float).tolist(), *np.asarray(s.v_n, dtype=float).tolist())):
             return
         hist = self._state_at(t)
         if hist is None:

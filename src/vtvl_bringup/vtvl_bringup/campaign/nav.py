@@ -102,6 +102,8 @@ class Scenario:
     #: fly the closed loop (``ClosedLoop`` keywords: ``nav``, ``controller``, ``guidance``) instead of ``open_loop``;
     #: the filters under test run beside the flight's own navigator on the same ticks
     closed_loop: dict[str, Any] = field(default_factory=dict)
+    #: injected faults (``TARGET:KIND[=SIZE]@START[+DURATION]``, :mod:`vtvl_common.faults`), as ``run_sil.py --fault``
+    faults: tuple[str, ...] = ()
 
 
 SCENARIOS: dict[str, Scenario] = {
@@ -150,6 +152,7 @@ def scenario(name: str, extra_overrides: dict[str, Any] | None = None) -> Scenar
         dict(s.nav_overrides),
         s.heading_error_rad,
         dict(s.closed_loop),
+        tuple(s.faults),
     )
 
 
@@ -252,7 +255,14 @@ class NodeTicks:
         for ev in out.events:
             if ev.name in END_EVENTS:
                 asm.end_at(_ns_from_s(ev.t_s))
-        return asm.ready(), t_ns
+        ready = asm.ready()
+        # everything the sim publishes for tick k has been fed: a tick up to k still incomplete misses samples that
+        # will not come before the sim steps (a dead or dropped sensor, an injected fault) — the graph's nav node
+        # releases it after its sample timeout with what arrived (TickAssembler.force); so does this view, at once
+        while (w := asm.waiting_for()) is not None and w[0] <= t_ns:
+            ready.append(asm.force())
+            ready += asm.ready()
+        return ready, t_ns
 
 
 def plant_ticks(
@@ -276,13 +286,16 @@ def fly(sc: Scenario, seed: int, filters: Sequence[str]) -> dict[str, Any]:
         ``est`` {filter: stacked NavStates (see :func:`vtvl_bringup.campaign.nav_eval.run_navigator`)}, ``nav_cfg``.
     """
     from vtvl_bringup.campaign.nav_eval import _stack
+    from vtvl_common.faults import parse_faults
     from vtvl_nav.navigator import Navigator
     from vtvl_nav.registry import make_core
+    from vtvl_sim.faults import SensorFaults
     from vtvl_sim.plant import Plant
 
     vehicle = vehicle_for(sc)
     nav_cfg = run_nav_config(sc, seed, vehicle)
-    plant = Plant.from_config(vehicle, paths.config_dir(), seed)
+    specs = parse_faults(list(sc.faults))
+    plant = Plant.from_config(vehicle, paths.config_dir(), seed, faults=specs)
     if sc.closed_loop:
         from vtvl_bringup.campaign.runner import ClosedLoop
 
@@ -297,7 +310,8 @@ def fly(sc: Scenario, seed: int, filters: Sequence[str]) -> dict[str, Any]:
     navs = {f: Navigator(nav_cfg, make_core(f, nav_cfg)) for f in filters}
     states: dict[str, list] = {f: [] for f in filters}
     ts, ps, vs, qs, events = [], [], [], [], []
-    for ticks, t_ns, out in plant_ticks(iter_outputs(plant, commander, vehicle), nav_cfg, vehicle):
+    outputs = iter_outputs(plant, commander, vehicle, SensorFaults(specs, vehicle, seed))
+    for ticks, t_ns, out in plant_ticks(outputs, nav_cfg, vehicle):
         tr = out.truth
         ts.append(t_ns / 1e9)  # /truth/odom is stamped on the tick
         ps.append(tr.p_n)
