@@ -21,6 +21,7 @@ import _venv
 _venv.ensure()
 
 from vtvl_bringup.campaign import nav_eval  # noqa: E402
+from vtvl_bringup.record import bag as bagmod  # noqa: E402
 from vtvl_common.params import ConfigError  # noqa: E402
 from vtvl_nav.registry import parse_filters  # noqa: E402
 
@@ -40,6 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     try:
         filters = parse_filters(a.filter)
+        bagmod.preflight(a.bag, "evaluate_nav.py")
         res = nav_eval.evaluate_bag(a.bag, filters, gnss=a.gnss)
     except (FileNotFoundError, ValueError, ConfigError) as err:
         print(f"evaluate_nav.py: {err}", file=sys.stderr)

@@ -15,6 +15,7 @@ import _venv
 
 _venv.ensure()
 
+from vtvl_bringup.record import bag as bagmod  # noqa: E402
 from vtvl_bringup.report.plot import plot_bag  # noqa: E402
 
 
@@ -25,6 +26,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dpi", type=int, default=110)
     a = ap.parse_args(argv)
     try:
+        bagmod.preflight(a.bag, "plot.py")
         paths = plot_bag(a.bag, a.out, dpi=a.dpi)
     except (FileNotFoundError, ValueError) as err:
         print(f"plot.py: {err}", file=sys.stderr)

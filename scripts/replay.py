@@ -17,6 +17,7 @@ import _venv
 
 _venv.ensure()
 
+from vtvl_bringup.record import bag as bagmod  # noqa: E402
 from vtvl_bringup.record import player_node  # noqa: E402
 
 
@@ -39,6 +40,11 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     if not a.fast and not a.rate > 0:
         ap.error("--rate must be > 0 (use --fast for as fast as possible)")
+    try:
+        bagmod.preflight(a.bag, "replay.py")
+    except (FileNotFoundError, ValueError) as err:
+        print(f"replay.py: {err}", file=sys.stderr)
+        return 2
     ros_args = [
         "replay",
         "--ros-args",

@@ -201,3 +201,65 @@ def test_repair_of_flight_bag_keeps_everything_decodable(tmp_path):
     assert B.mcap_file(bag).with_name(B.mcap_file(bag).name + ".orig").exists()
     odom = B.odometry_arrays(bag)
     np.testing.assert_allclose(odom["p_n"][:, 2], traj(odom["t_s"])[0], atol=1e-12)
+
+
+# ------------------------------------------------------------------------------ the bag tools on damaged bags
+def _tool(name, *args):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    return subprocess.run(
+        [sys.executable, str(root / "scripts" / name), *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={"VTVL_IN_VENV": "1", "PATH": "/usr/bin:/bin", "MPLBACKEND": "Agg"},
+    )
+
+
+def test_check_names_a_cut_bag_how_far_it_reads_and_the_repair(tmp_path, flight_bag):
+    path, counts = flight_bag
+    info, problem = B.check(path)
+    assert problem is None and info.counts == counts
+    cut = tmp_path / "cut"
+    shutil.copytree(path, cut)  # metadata.yaml stays: it lists what the closed bag held
+    mcap = B.mcap_file(cut)
+    with open(mcap, "r+b") as f:
+        f.truncate(int(mcap.stat().st_size * 0.6))
+    info, problem = B.check(cut)
+    n, want = sum(info.counts.values()), sum(counts.values())
+    assert 0 < n < want
+    assert str(mcap) in problem and f"{n} of the {want} messages" in problem and "repair_bag.py" in problem
+    assert "cut" in problem and "up to t =" in problem
+
+
+def test_tools_refuse_a_missing_or_unreadable_bag_and_warn_on_a_cut_one(tmp_path, flight_bag):
+    path, counts = flight_bag
+    for tool in ("replay.py", "plot.py", "evaluate_nav.py", "repair_bag.py"):
+        p = _tool(tool, tmp_path / "nowhere")
+        assert p.returncode == 2 and "Traceback" not in p.stderr and "nowhere" in p.stderr, (tool, p.stderr)
+    junk = tmp_path / "junk"
+    junk.mkdir()
+    (junk / "bag_0.mcap").write_bytes(b"this is not an mcap file at all")
+    p = _tool("plot.py", junk)
+    assert p.returncode == 2 and "not an MCAP file" in p.stderr and "Traceback" not in p.stderr
+    damaged = tmp_path / "damaged"
+    shutil.copytree(path, damaged)
+    mcap = B.mcap_file(damaged)
+    data = bytearray(mcap.read_bytes())
+    data[40:400] = bytes(360)  # the first chunk's bytes zeroed: nothing after the header reads
+    mcap.write_bytes(bytes(data))
+    p = _tool("replay.py", damaged, "--fast")
+    assert p.returncode == 2 and "nothing readable" in p.stderr and str(mcap) in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr
+    cut = tmp_path / "cut"
+    shutil.copytree(path, cut)
+    with open(B.mcap_file(cut), "r+b") as f:
+        f.truncate(int(B.mcap_file(cut).stat().st_size * 0.6))
+    p = _tool("repair_bag.py", cut)
+    assert p.returncode == 0 and "incomplete bag" in p.stderr and "repaired:" in p.stdout
+    assert B.check(cut)[1] is None  # whole again (with what was readable)
+    p = _tool("repair_bag.py", cut)
+    assert p.returncode == 0 and "nothing to do" in p.stdout

@@ -43,6 +43,8 @@ from rosbags.typesys import Stores, get_typestore
 __all__ = [
     "BagInfo",
     "BagWriter",
+    "check",
+    "preflight",
     "Event",
     "RawMessage",
     "cdr_stamp_ns",
@@ -376,6 +378,8 @@ class BagInfo:
     end_ns: int | None = None
     complete: bool = False  # footer reached (the file was closed properly)
     readable_bytes: int = 0  # file offset after the last record that could be read
+    file_bytes: int = 0  # size of the MCAP file
+    damage: str | None = None  # why the scan stopped before the footer (a cut, a damaged chunk), if it did
 
 
 def mcap_file(bag: str | os.PathLike) -> Path:
@@ -399,17 +403,20 @@ def mcap_file(bag: str | os.PathLike) -> Path:
 
 
 def _records(f, size: int, info: BagInfo) -> Iterator[tuple[int, bytes]]:
-    """(opcode, body) of every record fully inside the file; stops quietly at a cut."""
+    """(opcode, body) of every record fully inside the file; stops quietly at a cut (noted in ``info.damage``)."""
+    info.file_bytes = size
     if f.read(8) != _MAGIC:
-        raise ValueError("not an MCAP file (bad magic)")
+        raise ValueError(f"{getattr(f, 'name', 'file')}: not an MCAP file (bad magic)")
     pos = 8
     info.readable_bytes = pos
     while True:
         head = f.read(9)
         if len(head) < 9:
+            info.damage = f"the file ends at byte {size} without the MCAP footer (cut short)"
             return
         op, length = struct.unpack("<BQ", head)
         if pos + 9 + length > size:
+            info.damage = f"the file is cut inside a record at byte {pos} (of {size})"
             return
         body = f.read(length)
         pos += 9 + length
@@ -460,8 +467,10 @@ def _scan(bag, topics: Iterable[str] | None, info: BagInfo) -> Iterator[RawMessa
             elif op == _OP_CHUNK:
                 try:
                     inner = breakup_chunk(Chunk.read(stream), validate_crc=True)
-                except Exception:
+                except Exception as exc:
                     info.complete = False
+                    info.damage = f"a damaged chunk ends the readable part ({type(exc).__name__}: {exc})"
+                    info.readable_bytes = max(8, info.readable_bytes - len(body) - 9)
                     return
                 for rec in inner:
                     kind = {Schema: _OP_SCHEMA, Channel: _OP_CHANNEL, Message: _OP_MESSAGE}.get(type(rec))
@@ -486,6 +495,64 @@ def read_info(bag: str | os.PathLike) -> BagInfo:
     info = BagInfo()
     for _ in _scan(bag, (), info):
         pass
+    return info
+
+
+def _metadata_counts(bag: str | os.PathLike) -> dict[str, int] | None:
+    """Per-topic message counts that ``metadata.yaml`` lists (written when the bag was closed), or None."""
+    meta = Path(bag) / METADATA_FILE
+    if not (Path(bag).is_dir() and meta.is_file()):
+        return None
+    try:
+        info = yaml.safe_load(meta.read_text("utf8"))["rosbag2_bagfile_information"]
+        return {t["topic_metadata"]["name"]: int(t["message_count"]) for t in info["topics_with_message_count"]}
+    except (KeyError, TypeError, ValueError, yaml.YAMLError):
+        return None
+
+
+def check(bag: str | os.PathLike) -> tuple[BagInfo, str | None]:
+    """Scan a bag and say what is wrong with it, for the tools that read bags.
+
+    Returns ``(info, problem)``: ``problem`` is None for a whole bag, else one paragraph naming the file, how far it
+    could be read (bytes, messages, sim time, against what ``metadata.yaml`` lists when the bag was closed) and the
+    repair. Raises FileNotFoundError (no bag, no or several .mcap files) and ValueError (not an MCAP file) with the
+    path in the message.
+    """
+    path = mcap_file(bag)
+    info = read_info(bag)
+    listed = _metadata_counts(bag)
+    n = sum(info.counts.values())
+    missing = None
+    if listed is not None:
+        want = sum(listed.values())
+        short = {t: c - info.counts.get(t, 0) for t, c in listed.items() if info.counts.get(t, 0) < c}
+        if short:
+            missing = f"{n} of the {want} messages metadata.yaml lists ({100.0 * n / max(want, 1):.0f} %)"
+    if info.complete and info.damage is None and missing is None:
+        return info, None
+    span = f" up to t = {info.end_ns * 1e-9:.3f} s" if info.end_ns is not None else ""
+    pct = 100.0 * info.readable_bytes / max(info.file_bytes, 1)
+    read = f"{info.readable_bytes} of {info.file_bytes} bytes ({pct:.0f} %)"
+    what = missing or f"{n} messages"
+    why = info.damage or "the message counts fall short of metadata.yaml"
+    return info, (
+        f"{path}: incomplete bag — {why}. Readable: {read}, {what}{span}; everything after that is lost. "
+        f"`scripts/repair_bag.py {bag}` rewrites it from the readable part (summary, footer, metadata.yaml) so that "
+        "rosbags and `ros2 bag` open it."
+    )
+
+
+def preflight(bag: str | os.PathLike, tool: str) -> BagInfo:
+    """:func:`check` for a command-line tool: an incomplete bag is a warning on stderr (the tool goes on with what
+    is readable); a bag with no readable message raises ValueError (the tool exits 2 with it)."""
+    import sys
+
+    info, problem = check(bag)
+    if sum(info.counts.values()) == 0:
+        why = f" ({info.damage})" if info.damage else ""
+        raise ValueError(f"{mcap_file(bag)}: nothing readable in the bag{why}; it cannot be repaired")
+    if problem:
+        print(f"{tool}: warning: {problem}", file=sys.stderr)
     return info
 
 
