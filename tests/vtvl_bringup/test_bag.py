@@ -236,7 +236,7 @@ def test_check_names_a_cut_bag_how_far_it_reads_and_the_repair(tmp_path, flight_
 
 
 def test_tools_refuse_a_missing_or_unreadable_bag_and_warn_on_a_cut_one(tmp_path, flight_bag):
-    path, counts = flight_bag
+    path, _counts = flight_bag
     for tool in ("replay.py", "plot.py", "evaluate_nav.py", "repair_bag.py"):
         p = _tool(tool, tmp_path / "nowhere")
         assert p.returncode == 2 and "Traceback" not in p.stderr and "nowhere" in p.stderr, (tool, p.stderr)
