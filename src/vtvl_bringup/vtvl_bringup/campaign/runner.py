@@ -42,11 +42,17 @@ class InProcessResult:
 
 
 def iter_outputs(
-    plant: Plant, commander: Any | None, vehicle: VehicleConfig, faults: Any | None = None
+    plant: Plant,
+    commander: Any | None,
+    vehicle: VehicleConfig,
+    faults: Any | None = None,
+    on_fault: Callable[[float, str], None] | None = None,
 ) -> Iterator[Any]:
     """The plant's tick outputs, commanded in the sim node's order: output k, then the tick-k command
     (``commander.step(t_k)``, stamps built as the sim builds them), then the step to k+1. ``faults``: a
-    :class:`vtvl_sim.faults.SensorFaults` every output goes through first, as in the sim node."""
+    :class:`vtvl_sim.faults.SensorFaults` every output goes through first, as in the sim node. A non-finite moment
+    command is refused as the sim node refuses it (the safe command, zero, is applied) and reported to
+    ``on_fault(t_s, message)``."""
     tick_ns = round(vehicle.integration.tick_s * 1e9)  # stamps exactly as the graph's sim node makes them
 
     def through(o):
@@ -69,7 +75,12 @@ def iter_outputs(
             if f and not fire and len(res) > 2:
                 offset = float(res[2])  # the fire instant inside this tick (guidance)
             fire = fire or bool(f)
-        out = through(plant.step(np.asarray(cmd, dtype=float), fire, offset))
+        cmd = np.asarray(cmd, dtype=float)
+        if not np.all(np.isfinite(cmd)):
+            if on_fault is not None:
+                on_fault(k * tick_ns * 1e-9, f"non-finite /control/cmd {cmd.tolist()}; safe command applied")
+            cmd = np.zeros(3)
+        out = through(plant.step(cmd, fire, offset))
         k += 1
 
 
@@ -113,7 +124,11 @@ def run_in_process(
     ts, ps, vs, qs, ws, outs = [], [], [], [], [], []
     wall0 = time.perf_counter()
     injector = SensorFaults(specs, vehicle, seed)
-    for out in iter_outputs(plant, commander, vehicle, injector):
+
+    def bad_command(t_s: float, message: str) -> None:  # as the sim node reports it (a /vehicle/events fault)
+        summary.add_event(t_s, "fault", message, {"kind": "bad_command"})
+
+    for out in iter_outputs(plant, commander, vehicle, injector, bad_command):
         tr = out.truth
         ts.append(tr.t_s)
         ps.append(tr.p_n)

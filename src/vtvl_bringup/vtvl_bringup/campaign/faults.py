@@ -1,0 +1,222 @@
+"""The failure-injection matrix (issue 9): every injectable fault × flight phase × seeds, flown in process on the
+graph's cores (``scripts/fault_matrix.py``).
+
+Each case is the default mission (trajectory guidance, ``lqr_d_td`` on the RIEKF, the nominal vehicle of
+``run_sil.py``) with one fault (:mod:`vtvl_common.faults`) injected at the start of a phase (:data:`PHASES`); a
+landing-motor fault is a property of the motor and has one case (phase ``motor``). A case records the verdict
+(the flight summary's words: landed / hard / tipped / relifted / crashed / timeout, or ``aborted`` when guidance
+entered ABORT), whether it completed, how many non-finite commands reached the plant's input (each one refused
+there, as the sim node refuses it), and the detection latency: the first tick after the fault's start at which
+the navigation's counters for that sensor (:data:`DETECTORS`) move, or the guidance leaves its nominal phases.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from concurrent.futures import Executor, as_completed
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = [
+    "PHASES",
+    "SENSOR_KINDS",
+    "MOTOR_KINDS",
+    "DETECTORS",
+    "FaultCase",
+    "cases",
+    "run_case",
+    "run_matrix",
+    "table",
+]
+
+#: phase -> START of a fault injected in it
+PHASES = {
+    "pad": "1.0",
+    "ascent": "liftoff+0.5",
+    "coast": "ascent_burnout+0.3",
+    "descent": "apogee+0.5",
+    "landing_burn": "landing_ignition+0.1",
+}
+SENSOR_KINDS = ("off", "stuck", "nan", "garbage", "bias", "noise", "delayed", "intermittent")
+MOTOR_KINDS = ("late", "none", "weak", "early_burnout")
+#: sensor -> the navigation counters that say it misbehaves
+DETECTORS = {
+    "gyro": ("imu_nonfinite", "imu_clipped", "imu_frozen", "imu_gap", "imu_stale", "degraded_ticks"),
+    "accel": ("imu_nonfinite", "imu_clipped", "imu_frozen", "imu_gap", "imu_stale", "degraded_ticks"),
+    "baro": ("baro_nonfinite", "baro_gated", "baro_forced", "baro_rejected", "baro_frozen"),
+    "range": ("range_nonfinite", "range_gated", "range_forced", "range_rejected", "range_frozen"),
+    "gnss": ("gnss_nonfinite", "gnss_gated", "gnss_stale", "gnss_frozen"),
+}
+#: quick mode: each sensor kind once, in the phase where it matters most, plus the motor faults
+QUICK_PHASE = {"gyro": "descent", "accel": "descent", "baro": "descent", "range": "landing_burn", "gnss": "descent"}
+
+
+@dataclass(frozen=True)
+class FaultCase:
+    """One run of the matrix (picklable)."""
+
+    spec: str
+    target: str
+    kind: str
+    phase: str
+    seed: int
+
+
+def cases(seeds: Sequence[int], quick: bool = False, sensors: Sequence[str] = ("gyro", "accel", "baro", "range")):
+    """The matrix's cases: sensor kinds × phases (quick: one phase each, seed list as given) and the motor kinds."""
+    out = []
+    for seed in seeds:
+        for sensor in sensors:
+            phases = [QUICK_PHASE[sensor]] if quick else list(PHASES)
+            for kind in SENSOR_KINDS:
+                for ph in phases:
+                    out.append(FaultCase(f"{sensor}:{kind}@{PHASES[ph]}", sensor, kind, ph, int(seed)))
+        for kind in MOTOR_KINDS:
+            out.append(FaultCase(f"landing_motor:{kind}@0", "landing_motor", kind, "motor", int(seed)))
+    return out
+
+
+def _fault_start(summary: dict[str, Any]) -> float | None:
+    for e in summary.get("injected_faults", []):
+        if e["name"] == "fault_start":
+            return float(e["t_s"])
+    return None
+
+
+def run_case(case: FaultCase) -> dict[str, Any]:
+    """Fly one case (module docstring); an exception is a result too (``completed`` false, the error kept)."""
+    from vtvl_bringup import paths
+    from vtvl_bringup.campaign.runner import ClosedLoop, run_in_process
+    from vtvl_bringup.launch import sil
+
+    res: dict[str, Any] = {**case.__dict__, "completed": False}
+    try:
+        prep = sil.prepare(sil.SilOptions(seed=case.seed, faults=[case.spec]))
+        cl = ClosedLoop(prep.vehicle, "riekf", "lqr_d_td", config_dir=paths.config_dir(), guidance="trajectory")
+        r = run_in_process(prep.vehicle, case.seed, cl, paths.config_dir(), faults=[case.spec])
+    except Exception as exc:  # a case that breaks the stack is a finding, not a crash of the matrix
+        res["error"] = f"{type(exc).__name__}: {exc}"
+        return res
+    s = r.summary
+    phases = {g.phase for g in cl.guidance_outputs}
+    verdict = s.get("landing") or s.get("end_reason")
+    res.update(
+        completed=True,
+        verdict="aborted" if "ABORT" in phases and verdict != "landed" else verdict,
+        guidance_aborted="ABORT" in phases,
+        touchdown_speed_m_s=s.get("touchdown_speed_m_s"),
+        nan_commands=sum(1 for e in s.get("faults", []) if e["values"].get("kind") == "bad_command"),
+        nonfinite_nav=sum(
+            1 for n in cl.nav_states if not (math.isfinite(float(n.p_n.sum())) and math.isfinite(float(n.q_nb.sum())))
+        ),
+    )
+    t0 = _fault_start(s)
+    res["fault_start_t_s"] = t0
+    det = None
+    if t0 is not None and cl.nav_states:
+        keys = DETECTORS.get(case.target, ())
+        before = None
+        for n in cl.nav_states:
+            if n.t_s < t0:
+                before = n.counters
+                continue
+            base = before or {}
+            if any(n.counters.get(k, 0) > base.get(k, 0) for k in keys) or n.mode == "degraded":
+                det = n.t_s - t0
+                break
+    if det is None and t0 is not None and "ABORT" in phases:
+        det = next((g.t_s - t0 for g in cl.guidance_outputs if g.phase == "ABORT" and g.t_s >= t0), None)
+    res["detection_s"] = det
+    return res
+
+
+def run_matrix(
+    all_cases: Sequence[FaultCase],
+    workers: int | None = None,
+    scheduler: str | None = None,
+    executor: Executor | None = None,
+    case_timeout_s: float = 600.0,
+    progress: bool = True,
+) -> list[dict[str, Any]]:
+    """Every case on an executor (a process pool, or Dask with ``scheduler``); ``workers=0`` runs in this process.
+    A case that has not finished ``case_timeout_s`` × (cases / workers) after the start is reported ``hung``."""
+    from vtvl_bringup.campaign.nav import make_executor
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(all_cases), unit="case", desc="fault matrix", disable=None)
+    out: list[dict[str, Any] | None] = [None] * len(all_cases)
+    try:
+        if executor is None and workers == 0 and not scheduler:
+            for i, c in enumerate(all_cases):
+                out[i] = run_case(c)
+                if bar is not None:
+                    bar.update()
+        else:
+            close = None
+            if executor is None:
+                executor, close = make_executor(workers, scheduler)
+            n_workers = workers or os.cpu_count() or 1
+            try:
+                futs = {executor.submit(run_case, c): i for i, c in enumerate(all_cases)}
+                budget = case_timeout_s * max(1.0, len(all_cases) / n_workers)
+                try:
+                    for fut in as_completed(futs, timeout=budget):
+                        out[futs[fut]] = fut.result()
+                        if bar is not None:
+                            bar.update()
+                except TimeoutError:
+                    pass
+            finally:
+                if close is not None:
+                    close()
+    finally:
+        if bar is not None:
+            bar.close()
+    return [
+        r if r is not None else {**all_cases[i].__dict__, "completed": False, "hung": True} for i, r in enumerate(out)
+    ]
+
+
+def summary(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """``{"cases", "completed", "hung", "nan_commands", "bag_incomplete", "landed"}`` (issue 9)."""
+    return {
+        "cases": len(results),
+        "completed": sum(bool(r.get("completed")) for r in results),
+        "hung": sum(bool(r.get("hung")) for r in results),
+        "nan_commands": sum(int(r.get("nan_commands") or 0) for r in results),
+        "bag_incomplete": 0,  # in-process cases record no bag; the graph subset counts its own
+        "landed": sum(r.get("verdict") == "landed" for r in results),
+    }
+
+
+def table(results: Sequence[dict[str, Any]]) -> str:
+    """Markdown: a row per fault, a column per phase; each cell the verdicts over the seeds and the median
+    detection latency."""
+    cols = [*PHASES, "motor"]
+    rows: dict[str, dict[str, list[dict[str, Any]]]] = {}
+    for r in results:
+        rows.setdefault(f"{r['target']}:{r['kind']}", {}).setdefault(r["phase"], []).append(r)
+    used = [c for c in cols if any(c in v for v in rows.values())]
+    lines = ["| fault | " + " | ".join(used) + " |", "|---|" + "---|" * len(used)]
+    for name, by in rows.items():
+        cells = []
+        for c in used:
+            rs = by.get(c, [])
+            if not rs:
+                cells.append("")
+                continue
+            counts: dict[str, int] = {}
+            for r in rs:
+                v = r.get("verdict") if r.get("completed") else ("hung" if r.get("hung") else "error")
+                counts[str(v)] = counts.get(str(v), 0) + 1
+            txt = ", ".join(f"{n} {v}" for v, n in sorted(counts.items(), key=lambda kv: -kv[1]))
+            dets = sorted(r["detection_s"] for r in rs if r.get("detection_s") is not None)
+            txt += f" (det {dets[len(dets) // 2]:.2f} s)" if dets else " (undetected)"
+            cells.append(txt)
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
