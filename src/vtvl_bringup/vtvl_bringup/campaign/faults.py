@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Any
 
@@ -141,42 +141,13 @@ def run_matrix(
     progress: bool = True,
 ) -> list[dict[str, Any]]:
     """Every case on an executor (a process pool, or Dask with ``scheduler``); ``workers=0`` runs in this process.
-    A case that has not finished ``case_timeout_s`` × (cases / workers) after the start is reported ``hung``."""
-    from vtvl_bringup.campaign.nav import make_executor
+    A case not finished ``case_timeout_s`` × (cases / workers) after the start is reported ``hung``."""
+    from vtvl_bringup.campaign.nav import run_tasks
 
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(all_cases), unit="case", desc="fault matrix", disable=None)
-    out: list[dict[str, Any] | None] = [None] * len(all_cases)
-    try:
-        if executor is None and workers == 0 and not scheduler:
-            for i, c in enumerate(all_cases):
-                out[i] = run_case(c)
-                if bar is not None:
-                    bar.update()
-        else:
-            close = None
-            if executor is None:
-                executor, close = make_executor(workers, scheduler)
-            n_workers = workers or os.cpu_count() or 1
-            try:
-                futs = {executor.submit(run_case, c): i for i, c in enumerate(all_cases)}
-                budget = case_timeout_s * max(1.0, len(all_cases) / n_workers)
-                try:
-                    for fut in as_completed(futs, timeout=budget):
-                        out[futs[fut]] = fut.result()
-                        if bar is not None:
-                            bar.update()
-                except TimeoutError:
-                    pass
-            finally:
-                if close is not None:
-                    close()
-    finally:
-        if bar is not None:
-            bar.close()
+    n_workers = workers or os.cpu_count() or 1
+    budget = case_timeout_s * max(1.0, len(all_cases) / n_workers)
+    kw = {"workers": workers, "scheduler": scheduler, "executor": executor, "timeout_s": budget}
+    out = run_tasks(run_case, list(all_cases), **kw, progress=progress, desc="fault matrix", on_timeout="keep")
     return [
         r if r is not None else {**all_cases[i].__dict__, "completed": False, "hung": True} for i, r in enumerate(out)
     ]

@@ -80,6 +80,7 @@ __all__ = [
     "aggregate",
     "campaign_table",
     "make_executor",
+    "run_tasks",
 ]
 
 END_EVENTS = (END_EVENT,)
@@ -402,6 +403,56 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> t
     return ex, lambda: ex.shutdown(wait=True)
 
 
+def run_tasks(
+    fn,
+    items: Sequence[Any],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    executor: Executor | None = None,
+    timeout_s: float | None = None,
+    progress: bool = True,
+    desc: str = "runs",
+    on_timeout: str = "raise",
+) -> list[Any]:
+    """``[fn(item) for item in items]`` on an executor (a process pool of ``workers``, or Dask at ``scheduler``;
+    ``workers=0``: in this process), in the items' order, with a tqdm bar. ``timeout_s`` bounds the whole run on an
+    executor: then TimeoutError (``on_timeout="raise"``) or None for every unfinished item (``"keep"``)."""
+    results: list[Any] = [None] * len(items)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(items), unit="run", desc=desc, disable=None)  # off when not a terminal
+    try:
+        if executor is None and workers == 0 and not scheduler:
+            for i, it in enumerate(items):
+                results[i] = fn(it)
+                if bar is not None:
+                    bar.update()
+            return results
+        close = None
+        if executor is None:
+            executor, close = make_executor(workers, scheduler)
+        try:
+            futs = {executor.submit(fn, it): i for i, it in enumerate(items)}
+            try:
+                for fut in as_completed(futs, timeout=timeout_s):
+                    results[futs[fut]] = fut.result()
+                    if bar is not None:
+                        bar.update()
+            except TimeoutError:
+                if on_timeout == "raise":
+                    raise
+        finally:
+            if close is not None:
+                close()
+    finally:
+        if bar is not None:
+            bar.close()
+    return results
+
+
 def run_campaign(
     scenarios: Sequence[Scenario],
     seeds: Sequence[int],
@@ -421,36 +472,8 @@ def run_campaign(
     if len(set(seeds)) != len(seeds) or len({sc.name for sc in scenarios}) != len(scenarios):
         raise ValueError("duplicate seeds or scenarios: each (scenario, seed) run must be unique")
     specs = [RunSpec(sc, s, tuple(filters)) for sc in scenarios for s in seeds]
-    order = {(sp.scenario.name, sp.seed): i for i, sp in enumerate(specs)}
-    results: list[dict[str, Any] | None] = [None] * len(specs)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(specs), unit="run", desc="nav campaign", disable=None)  # off when not a terminal
-    try:
-        if executor is None and workers == 0 and not scheduler:
-            for sp in specs:
-                results[order[(sp.scenario.name, sp.seed)]] = run_one(sp)
-                if bar is not None:
-                    bar.update()
-        else:
-            close = None
-            if executor is None:
-                executor, close = make_executor(workers, scheduler)
-            try:
-                futs = [executor.submit(run_one, sp) for sp in specs]
-                for fut in as_completed(futs, timeout=timeout_s):
-                    r = fut.result()
-                    results[order[(r["scenario"], r["seed"])]] = r
-                    if bar is not None:
-                        bar.update()
-            finally:
-                if close is not None:
-                    close()
-    finally:
-        if bar is not None:
-            bar.close()
+    kw = {"workers": workers, "scheduler": scheduler, "executor": executor, "timeout_s": timeout_s}
+    results = run_tasks(run_one, specs, **kw, progress=progress, desc="nav campaign")
     runs = [r for r in results if r is not None]
     return {"filters": list(filters), "seeds": [int(s) for s in seeds], "runs": runs, "aggregate": aggregate(runs)}
 
