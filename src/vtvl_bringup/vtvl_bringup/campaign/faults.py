@@ -112,6 +112,8 @@ def run_case(case: FaultCase) -> dict[str, Any]:
             1 for n in cl.nav_states if not (math.isfinite(float(n.p_n.sum())) and math.isfinite(float(n.q_nb.sum())))
         ),
     )
+    if cl.nav_states:  # the navigation's final counters (what it saw), nonzero ones only
+        res["nav_counters"] = {k: v for k, v in cl.nav_states[-1].counters.items() if v}
     t0 = _fault_start(s)
     res["fault_start_t_s"] = t0
     det = None
