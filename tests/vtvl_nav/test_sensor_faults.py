@@ -62,3 +62,14 @@ def test_nominal_sensors_never_read_frozen():
     r = _fly([], seed=3)
     c = r["est"]["riekf"]["counters"]
     assert all(c[k] == 0 for k in ("imu_frozen", "baro_frozen", "range_frozen", "baro_rejected", "range_rejected"))
+
+
+@pytest.mark.slow
+def test_barometer_garbage_is_never_forced_in():
+    """Outliers do not agree among themselves: the recovery rule (a drifted filter sees a steady offset) declines to
+    force them, with or without the rangefinder's reading."""
+    r = _fly(["baro:garbage@apogee+0.5"])
+    c = r["est"]["riekf"]["counters"]
+    assert c["baro_forced"] == 0 and c["baro_rejected"] > 0 and c["baro_gated"] > 25
+    rms, n = _descent_height_error(r, "riekf")
+    assert n > 20 and rms < 0.05

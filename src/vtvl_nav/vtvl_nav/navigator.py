@@ -29,7 +29,8 @@ stamp: IMU, then barometer, then rangefinder), GNSS fixes after them:
 * barometer χ² gate (``baro_gated``; after :data:`BARO_FORCE_AFTER` consecutive gated samples the next
   one is applied without the gate, ``baro_forced``, so a filter that has drifted can recover — unless the other
   height sensor, the rangefinder, has been accepted within :data:`HEALTHY_WITHIN_S`: then the filter is not the
-  one that is wrong, and the reading stays rejected, ``baro_rejected``; the same rule the other way round);
+  one that is wrong, and the reading stays rejected, ``baro_rejected``; the same rule the other way round; nor when
+  the gated readings' innovations disagree among themselves, :data:`FORCE_SPREAD`: garbage is not a drift);
 * frozen sensors (issue 9): :data:`FROZEN_AFTER` bit-identical consecutive readings of a noisy sensor are not a
   measurement — a stuck sensor — and its readings are dropped while they stay identical (``imu_frozen``,
   ``baro_frozen``, ``range_frozen``, ``gnss_frozen``); a frozen IMU leaves the tick without samples (degraded);
@@ -55,10 +56,11 @@ from numba import njit
 
 from vtvl_common.earth import G0_M_S2, earth_rate_n
 from vtvl_common.quaternion import mul, normalize, rotate_inv, shortest_arc
+from vtvl_common.ranging import BEAM_DOWN_B
 
 from .config import NavConfig, NavSiteConfig
 from .interface import ERR, FilterCore, NavState, Tick
-from .measurements import baro_dpdz, baro_height
+from .measurements import baro_dpdz, baro_height, baro_pressure, range_model
 
 __all__ = ["Navigator", "align_stationary", "PAD_HEADING_STD_RAD", "BARO_FORCE_AFTER", "COUNTER_NAMES"]
 
@@ -72,6 +74,11 @@ gate (unless the other height sensor is healthy, :data:`HEALTHY_WITHIN_S`)."""
 
 HEALTHY_WITHIN_S = 0.5
 """A height sensor accepted by the gate within this many seconds is healthy: the other is then not forced."""
+
+FORCE_SPREAD = 5.0
+"""The recovery rule forces a reading only if the innovations of the gated run agree with each other: their standard
+deviation at most this many times the sensor's noise (a filter that has drifted sees a steady offset; garbage,
+outliers and a noise burst do not agree)."""
 
 FROZEN_AFTER = 10
 """Bit-identical consecutive readings (white noise makes two equal readings practically impossible) after which a
@@ -281,6 +288,7 @@ class Navigator:
         self._lift_run_t = 0.0
         self._gated_run = {"baro": 0, "range": 0}  # consecutive gated samples per sensor (BARO_FORCE_AFTER)
         self._accepted_t = {"baro": -math.inf, "range": -math.inf}  # last reading the gate let through
+        self._gated_innov: dict[str, deque] = {k: deque(maxlen=BARO_FORCE_AFTER) for k in ("baro", "range")}
         self._same: dict[str, tuple[object, int]] = {}  # last reading and its run of identical repeats
         self._omega_b = np.zeros(3)
         self._omega_stale = False
@@ -463,6 +471,8 @@ class Navigator:
             return
         forced = self._force("baro", "range", t)
         res = self.core.update_baro(p, self._baro_var, math.inf if forced else self.cfg.baro.gate_chi2)
+        if not res.accepted:  # the state is unchanged: the innovation the gate saw
+            self._gated_innov["baro"].append(p - float(baro_pressure(self.core.state()[0][2], *self._baro_ref)))
         self._count_gate("baro", forced, res.accepted, t)
 
     def _frozen(self, kind: str, value) -> bool:
@@ -477,10 +487,14 @@ class Navigator:
 
     def _force(self, kind: str, other: str, t: float) -> bool:
         """The recovery rule: force the next reading after :data:`BARO_FORCE_AFTER` gated ones, unless the other
-        height sensor is healthy (then this one is rejected: ``<kind>_rejected``)."""
+        height sensor is healthy or the gated readings disagree among themselves (:data:`FORCE_SPREAD`); then this
+        one is rejected (``<kind>_rejected``)."""
         if self._gated_run[kind] < BARO_FORCE_AFTER:
             return False
-        if t - self._accepted_t[other] <= HEALTHY_WITHIN_S:
+        noise = self.cfg.baro.noise_std_pa if kind == "baro" else self.cfg.range.noise_std_m
+        innov = self._gated_innov[kind]
+        spread = float(np.std(innov)) if len(innov) >= 2 else math.inf
+        if t - self._accepted_t[other] <= HEALTHY_WITHIN_S or not spread <= FORCE_SPREAD * noise:
             self.counters[f"{kind}_rejected"] += 1
             return False
         return True
@@ -491,12 +505,14 @@ class Navigator:
             self.counters[f"{kind}_forced"] += 1
             self._gated_run[kind] = 0
             self._accepted_t[kind] = t
+            self._gated_innov[kind].clear()
         elif not accepted:
             self.counters[f"{kind}_gated"] += 1
             self._gated_run[kind] += 1
         else:
             self._gated_run[kind] = 0
             self._accepted_t[kind] = t
+            self._gated_innov[kind].clear()
 
     def _on_range(self, s) -> None:
         t = float(s.t_s)
@@ -513,10 +529,14 @@ class Navigator:
             return
         forced = self._force("range", "baro", t)
         gate = math.inf if forced else self.cfg.range.gate_chi2
-        res = self.core.update_range(r, self._range_var, self.range_lever_b(t), gate)
+        lever = self.range_lever_b(t)
+        res = self.core.update_range(r, self._range_var, lever, gate)
         if not math.isfinite(res.nis):  # the estimate's beam does not reach the ground: nothing to compare
             self.counters["range_no_return"] += 1
         else:
+            if not res.accepted:  # the state is unchanged: the innovation the gate saw
+                p, _v, q = self.core.state()[0:3]
+                self._gated_innov["range"].append(r - range_model(p, q, lever, BEAM_DOWN_B)[0])
             self._count_gate("range", forced, res.accepted, t)
 
     def _on_gnss(self, s) -> None:
