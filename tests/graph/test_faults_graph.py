@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 def test_a_malformed_fault_is_refused_before_anything_starts(tmp_path):
     for args, words in [
         (["--fault", "baro:melt@1"], "baro has no fault 'melt'"),
-        (["--fault", "gimbal:stuck@1"], "not injected yet"),
+        (["--fault", "gimbal:rate@1"], "not injected yet"),
     ]:
         p = subprocess.run(
             [sys.executable, str(ROOT / "scripts" / "run_sil.py"), *args, "--run-dir", str(tmp_path / "x")],

@@ -12,10 +12,11 @@ from vtvl_common.faults import parse_faults
 
 def test_cases_cover_every_kind_and_phase_and_parse():
     full = M.cases([0, 1])
-    assert len(full) == 2 * (4 * len(M.SENSOR_KINDS) * len(M.PHASES) + len(M.MOTOR_KINDS))
+    n_act = len(M.ACTUATOR_KINDS) * (len(M.PHASES) - 1)  # airborne phases only
+    assert len(full) == 2 * (4 * len(M.SENSOR_KINDS) * len(M.PHASES) + n_act + len(M.MOTOR_KINDS))
     parse_faults([c.spec for c in full])  # every spec is one the sim injects
     quick = M.cases([0], quick=True)
-    assert len(quick) == 4 * len(M.SENSOR_KINDS) + len(M.MOTOR_KINDS)
+    assert len(quick) == 4 * len(M.SENSOR_KINDS) + len(M.ACTUATOR_KINDS) + len(M.MOTOR_KINDS)
     assert {c.phase for c in quick if c.target == "range"} == {"landing_burn"}
 
 

@@ -77,7 +77,7 @@ def test_the_grammar_and_its_errors():
             parse_fault(bad)
         assert bad in str(err.value)  # names the spec
     with pytest.raises(FaultSpecError, match="not injected yet"):
-        parse_faults(["gimbal:stuck@1"])
+        parse_faults(["control:kill@1"])
 
 
 # ---------------------------------------------------------------------------------------------------- kinds
@@ -194,3 +194,50 @@ def test_landing_motor_faults_change_the_burn_as_they_say():
     assert cut.total_impulse_ns == pytest.approx(
         float(np.interp(0.5 * landing.burn_time_s, landing.time_s, landing.cum_impulse_ns)), rel=1e-3
     )
+
+
+# ------------------------------------------------------------------------------------------------------ actuators
+def _act_flight(faults, moment=(0.0, 0.0, 0.0), freq=0.0):
+    from vtvl_bringup.launch.open_loop import OpenLoopCommander, OpenLoopConfig
+    from vtvl_common.params import from_flat
+
+    v = VehicleConfig()
+    v = replace(v, integration=replace(v.integration, max_time_s=4.5), aero_enabled=False)
+    ol = {"moment_amplitude_nm": list(moment), "moment_frequency_hz": freq}
+    cmd = OpenLoopCommander(from_flat(OpenLoopConfig, ol, source="test"))
+    return run_in_process(v, 1, cmd, paths.config_dir(), keep_outputs=True, faults=list(faults))
+
+
+def _act(res, name):
+    return np.array([getattr(o.actuators, name) for o in res.outputs]), np.array([o.t_s for o in res.outputs])
+
+
+def test_wheel_faults_take_its_torque():
+    v = VehicleConfig()
+    ref = _act_flight([], moment=(0.0, 0.0, 0.004))
+    dead = _act_flight(["wheel:dead@3.0"], moment=(0.0, 0.0, 0.004))
+    sat = _act_flight(["wheel:saturated=0.1@3.0"], moment=(0.0, 0.0, 0.004))
+    tq_ref, t = _act(ref, "wheel_torque_nm")
+    tq_dead, _ = _act(dead, "wheel_torque_nm")
+    tq_sat, _ = _act(sat, "wheel_torque_nm")
+    before, after = t < 2.99, t > 3.05
+    np.testing.assert_array_equal(tq_dead[before], tq_ref[before])  # nothing changes before the fault
+    assert np.abs(tq_ref[after]).max() > 0.003  # the wheel did give the commanded torque
+    assert np.all(tq_dead[after] == 0.0)
+    assert np.abs(tq_sat[after]).max() <= 0.1 * v.wheel.max_torque_nm + 1e-12
+
+
+def test_gimbal_offset_and_stuck():
+    ref = _act_flight([], moment=(0.003, -0.002, 0.0), freq=1.3)
+    off = _act_flight(["gimbal:offset=0.02@3.0"], moment=(0.003, -0.002, 0.0), freq=1.3)
+    stuck = _act_flight(["gimbal:stuck@3.0"], moment=(0.003, -0.002, 0.0), freq=1.3)
+    gx, t = _act(ref, "gimbal_x_rad")
+    gx_off, _ = _act(off, "gimbal_x_rad")
+    gx_st, _ = _act(stuck, "gimbal_x_rad")
+    before, after = t < 2.99, (t > 3.1) & (t < 4.0)  # the ascent burn lasts past 4 s
+    np.testing.assert_array_equal(gx_off[before], gx[before])
+    np.testing.assert_array_equal(gx_st[before], gx[before])
+    # the mount offset is added to the deflection (the same command, the thrust axis tilted by 0.02 rad)
+    np.testing.assert_allclose((gx_off - gx)[after], 0.02, atol=2e-3)
+    # stuck: the sine command no longer moves the gimbal (it changes only with thrust and lever arm)
+    assert np.ptp(gx[after]) > 5 * np.ptp(gx_st[after])

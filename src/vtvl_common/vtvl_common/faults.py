@@ -32,7 +32,7 @@ __all__ = [
     "parse_fault",
     "parse_faults",
     "describe_kinds",
-    "IMPLEMENTED",
+    "NOT_INJECTED",
     "check_implemented",
 ]
 
@@ -98,8 +98,10 @@ KINDS: dict[str, dict[str, tuple[str | None, float | None, str]]] = {
 }
 
 
-#: the targets whose faults the sim injects today (issue 9 is adding the rest); the others parse but are refused
-IMPLEMENTED = frozenset((*SENSORS, "landing_motor"))
+#: the faults the sim does not inject yet (issue 9 is adding them): they parse but are refused
+NOT_INJECTED = frozenset(
+    {("gimbal", "rate"), *((n, k) for n in ("nav", "guidance", "control") for k in ("kill", "stall", "nan"))}
+)
 
 
 class FaultSpecError(ValueError):
@@ -212,11 +214,10 @@ def parse_faults(texts) -> list[FaultSpec]:
 
 
 def check_implemented(spec: FaultSpec) -> FaultSpec:
-    """The spec, if the sim can inject it (:data:`IMPLEMENTED`); else :class:`FaultSpecError` saying so."""
-    if spec.target.split(".")[0] not in IMPLEMENTED:
-        raise _fail(
-            spec.text, f"{spec.target} faults are not injected yet (available: {', '.join(sorted(IMPLEMENTED))})"
-        )
+    """The spec, if the sim can inject it (not in :data:`NOT_INJECTED`); else :class:`FaultSpecError` saying so."""
+    base = spec.target.split(".")[0]
+    if (base, spec.kind) in NOT_INJECTED:
+        raise _fail(spec.text, f"{base}:{spec.kind} is not injected yet (see '--fault help')")
     return spec
 
 
@@ -224,8 +225,8 @@ def describe_kinds() -> str:
     """A plain-text table of every target, kind, size and default (``run_sil.py --fault help``)."""
     lines = []
     for target, kinds in KINDS.items():
-        todo = "" if target in IMPLEMENTED else "  [not injected yet]"
         for kind, (size, default, doc) in kinds.items():
+            todo = "  [not injected yet]" if (target, kind) in NOT_INJECTED else ""
             sz = f"={size} (default {default:g})" if size is not None else ""
             lines.append(f"  {target}:{kind}{sz}  — {doc}{todo}")
     return "\n".join(lines)

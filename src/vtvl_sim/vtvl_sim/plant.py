@@ -213,6 +213,11 @@ class Plant:
         Injected faults (:mod:`vtvl_common.faults`); the plant acts on the landing motor's (``late``: ignition
         ``SIZE`` s later; ``none``: no ignition; ``weak``: the curve times ``SIZE``; ``early_burnout``: thrust
         ends after ``SIZE`` of the burn). A motor fault is a property of the motor: its START does not matter.
+        Actuator faults act from the first tick that starts at or after their START (tick resolution):
+        ``gimbal:offset`` adds ``SIZE`` rad to both misalignment axes, ``gimbal:stuck`` holds the lateral moment
+        the gimbal was applying at START (the gimbal model is moment-commanded: holding the moment holds the angle
+        at the thrust and lever arm of that instant), ``wheel:dead`` gives no torque, ``wheel:saturated`` limits it
+        to ``SIZE`` of its maximum.
     """
 
     def __init__(
@@ -240,6 +245,9 @@ class Plant:
             elif f.kind == "none":
                 self._landing_dud = True
         self.landing = landing
+        self._act_faults = [f for f in faults or () if f.target in ("gimbal", "wheel")]
+        self._event_t: dict[str, float] = {}  # first time of each event (actuator faults may start at one)
+        self._stuck: tuple[int, float, float] | None = None  # (first command index held, u_x, u_y)
         it = cfg.integration
         self.tick_s = float(it.tick_s)
         self.dt_s = float(it.physics_dt_s)
@@ -433,6 +441,8 @@ class Plant:
             t1 = max(max_t, t0 + _TIME_EPS)
         u = np.asarray(cmd_moment_b, dtype=np.float64)
         self._cmds.append((float(u[0]), float(u[1]), float(u[2])))
+        if self._act_faults:
+            self._actuator_faults(t0)
         events: list[Event] = []
 
         if fire_landing and not self._landing_latched:
@@ -622,6 +632,8 @@ class Plant:
         if reason is not None:
             events.append(self._end_event(t_last, x_last, reason))
         events.sort(key=lambda e: e.t_s)
+        for ev in events:
+            self._event_t.setdefault(ev.name, float(ev.t_s))
 
         self._x = x_last.copy()
         self._diag = d_last.copy()
@@ -643,6 +655,29 @@ class Plant:
         )
 
     # ------------------------------------------------------------------ helpers
+    def _actuator_faults(self, t0: float) -> None:
+        """The injected actuator faults active at the tick start ``t0`` (class docstring)."""
+        mis = list(self.cfg.gimbal.misalignment_rad)
+        torque = self.cfg.wheel.max_torque_nm
+        for f in self._act_faults:
+            if not f.active(t0 + 1e-9, self._event_t):
+                continue
+            if f.target == "gimbal" and f.kind == "offset":
+                mis = [mis[0] + f.size, mis[1] + f.size]
+            elif f.target == "wheel" and f.kind == "dead":
+                torque = 0.0
+            elif f.target == "wheel" and f.kind == "saturated":
+                torque = min(torque, f.size * self.cfg.wheel.max_torque_nm)
+            elif f.target == "gimbal" and f.kind == "stuck":
+                if self._stuck is None:
+                    src = min(max(self.timing.gimbal_source(f.start_time(self._event_t)), 0), len(self._cmds) - 1)
+                    self._stuck = (src, self._cmds[src][0], self._cmds[src][1])
+                src, ux, uy = self._stuck
+                for j in range(src, len(self._cmds)):
+                    self._cmds[j] = (ux, uy, self._cmds[j][2])
+        self._P[dyn.P_MIS_X], self._P[dyn.P_MIS_Y] = mis
+        self._P[dyn.P_WHEEL_MAX_TORQUE] = torque
+
     def _motor_event(self, tp: float, name: str, X_out, D_out, t_bp, n_done) -> Event:
         i = min(max(int(np.searchsorted(t_bp, tp - _TIME_EPS)) - 1, 0), n_done - 1)
         z = float(X_out[i, dyn.IX_P + 2])

@@ -40,6 +40,7 @@ PHASES = {
     "landing_burn": "landing_ignition+0.1",
 }
 SENSOR_KINDS = ("off", "stuck", "nan", "garbage", "bias", "noise", "delayed", "intermittent")
+ACTUATOR_KINDS = (("gimbal", "stuck"), ("gimbal", "offset"), ("wheel", "dead"), ("wheel", "saturated"))
 MOTOR_KINDS = ("late", "none", "weak", "early_burnout")
 #: sensor -> the navigation counters that say it misbehaves
 DETECTORS = {
@@ -65,7 +66,8 @@ class FaultCase:
 
 
 def cases(seeds: Sequence[int], quick: bool = False, sensors: Sequence[str] = ("gyro", "accel", "baro", "range")):
-    """The matrix's cases: sensor kinds × phases (quick: one phase each, seed list as given) and the motor kinds."""
+    """The matrix's cases: sensor kinds × phases (quick: one phase each), actuator kinds × the airborne phases (quick:
+    the landing burn) and the motor kinds, for every seed given."""
     out = []
     for seed in seeds:
         for sensor in sensors:
@@ -73,6 +75,9 @@ def cases(seeds: Sequence[int], quick: bool = False, sensors: Sequence[str] = ("
             for kind in SENSOR_KINDS:
                 for ph in phases:
                     out.append(FaultCase(f"{sensor}:{kind}@{PHASES[ph]}", sensor, kind, ph, int(seed)))
+        for target, kind in ACTUATOR_KINDS:
+            for ph in ["landing_burn"] if quick else [p for p in PHASES if p != "pad"]:
+                out.append(FaultCase(f"{target}:{kind}@{PHASES[ph]}", target, kind, ph, int(seed)))
         for kind in MOTOR_KINDS:
             out.append(FaultCase(f"landing_motor:{kind}@0", "landing_motor", kind, "motor", int(seed)))
     return out
