@@ -73,3 +73,16 @@ def test_barometer_garbage_is_never_forced_in():
     assert c["baro_forced"] == 0 and c["baro_rejected"] > 0 and c["baro_gated"] > 25
     rms, n = _descent_height_error(r, "riekf")
     assert n > 20 and rms < 0.05
+
+
+@pytest.mark.slow
+def test_a_barometer_bias_forced_in_before_the_rangefinder_reads_is_corrected_by_it():
+    """A 50 Pa (~4 m) bias after liftoff is a steady offset: with no other height sensor the recovery rule forces it
+    in. The barometer is then on probation (PROBATION_S): when the rangefinder reads, its disagreement forces the
+    height back, and the barometer is rejected from then on. Without the probation the rangefinder was rejected and
+    the touchdown height was 0.95 m off."""
+    r = _fly(["baro:bias@liftoff+0.5"])
+    c = r["est"]["riekf"]["counters"]
+    assert c["baro_forced"] > 0 and c["range_forced"] >= 1 and c["range_rejected"] == 0 and c["baro_rejected"] > 0
+    e = compute_errors(r["est"]["riekf"], r["truth"])
+    assert abs(e.dp_n[-2, 2]) < 0.5  # the last tick before the touchdown tick

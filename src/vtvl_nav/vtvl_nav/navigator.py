@@ -29,7 +29,8 @@ stamp: IMU, then barometer, then rangefinder), GNSS fixes after them:
 * barometer χ² gate (``baro_gated``; after :data:`BARO_FORCE_AFTER` consecutive gated samples the next
   one is applied without the gate, ``baro_forced``, so a filter that has drifted can recover — unless the other
   height sensor, the rangefinder, has been accepted within :data:`HEALTHY_WITHIN_S`: then the filter is not the
-  one that is wrong, and the reading stays rejected, ``baro_rejected``; the same rule the other way round; nor when
+  one that is wrong, and the reading stays rejected, ``baro_rejected``; the same rule the other way round (a sensor
+  forced in within :data:`PROBATION_S` does not count as healthy); nor when
   the gated readings' innovations disagree among themselves, :data:`FORCE_SPREAD`: garbage is not a drift);
 * frozen sensors (issue 9): :data:`FROZEN_AFTER` bit-identical consecutive readings of a noisy sensor are not a
   measurement — a stuck sensor — and its readings are dropped while they stay identical (``imu_frozen``,
@@ -75,10 +76,16 @@ gate (unless the other height sensor is healthy, :data:`HEALTHY_WITHIN_S`)."""
 HEALTHY_WITHIN_S = 0.5
 """A height sensor accepted by the gate within this many seconds is healthy: the other is then not forced."""
 
+PROBATION_S = 10.0
+"""A height sensor forced in by the recovery rule is not 'healthy' for the other's cross-check for this long: its
+readings agree with the filter because they moved it (a bias jump forced in before the rangefinder reads must not
+then silence the rangefinder). Forcing the other sensor back against one on probation is a correction and puts it on
+no probation of its own."""
+
 FORCE_SPREAD = 5.0
 """The recovery rule forces a reading only if the innovations of the gated run agree with each other: their standard
-deviation at most this many times the sensor's noise (a filter that has drifted sees a steady offset; garbage,
-outliers and a noise burst do not agree)."""
+deviation about a straight line in time at most this many times the sensor's noise (a filter that has drifted in
+height and vertical speed sees a ramp; garbage, outliers and a noise burst do not agree)."""
 
 FROZEN_AFTER = 10
 """Bit-identical consecutive readings (white noise makes two equal readings practically impossible) after which a
@@ -288,6 +295,7 @@ class Navigator:
         self._lift_run_t = 0.0
         self._gated_run = {"baro": 0, "range": 0}  # consecutive gated samples per sensor (BARO_FORCE_AFTER)
         self._accepted_t = {"baro": -math.inf, "range": -math.inf}  # last reading the gate let through
+        self._forced_t = {"baro": -math.inf, "range": -math.inf}  # last reading forced in (PROBATION_S)
         self._gated_innov: dict[str, deque] = {k: deque(maxlen=BARO_FORCE_AFTER) for k in ("baro", "range")}
         self._same: dict[str, tuple[object, int]] = {}  # last reading and its run of identical repeats
         self._omega_b = np.zeros(3)
@@ -375,7 +383,8 @@ class Navigator:
         if not (finite and math.isfinite(t)):
             self.counters["imu_nonfinite"] += 1
             return 0, False
-        if self._frozen("imu", (*gyro.tolist(), *accel.tolist())):
+        frozen_g = self._frozen("gyro", tuple(gyro.tolist()), "imu")
+        if self._frozen("accel", tuple(accel.tolist()), "imu") or frozen_g:  # either half of the IMU stuck
             return 0, False
         if self._t_last_imu is not None and t <= self._t_last_imu:
             self.counters["imu_stale"] += 1
@@ -472,16 +481,17 @@ class Navigator:
         forced = self._force("baro", "range", t)
         res = self.core.update_baro(p, self._baro_var, math.inf if forced else self.cfg.baro.gate_chi2)
         if not res.accepted:  # the state is unchanged: the innovation the gate saw
-            self._gated_innov["baro"].append(p - float(baro_pressure(self.core.state()[0][2], *self._baro_ref)))
+            self._gated_innov["baro"].append((t, p - float(baro_pressure(self.core.state()[0][2], *self._baro_ref))))
         self._count_gate("baro", forced, res.accepted, t)
 
-    def _frozen(self, kind: str, value) -> bool:
-        """Whether this reading repeats the last :data:`FROZEN_AFTER` − 1 bit for bit (a stuck sensor; counted)."""
+    def _frozen(self, kind: str, value, counter: str | None = None) -> bool:
+        """Whether this reading repeats the last :data:`FROZEN_AFTER` − 1 bit for bit (a stuck sensor; counted in
+        ``<counter or kind>_frozen``)."""
         last, n = self._same.get(kind, (None, 0))
         n = n + 1 if value == last else 1
         self._same[kind] = (value, n)
         if n >= FROZEN_AFTER:
-            self.counters[f"{kind}_frozen"] += 1
+            self.counters[f"{counter or kind}_frozen"] += 1
             return True
         return False
 
@@ -492,9 +502,14 @@ class Navigator:
         if self._gated_run[kind] < BARO_FORCE_AFTER:
             return False
         noise = self.cfg.baro.noise_std_pa if kind == "baro" else self.cfg.range.noise_std_m
-        innov = self._gated_innov[kind]
-        spread = float(np.std(innov)) if len(innov) >= 2 else math.inf
-        if t - self._accepted_t[other] <= HEALTHY_WITHIN_S or not spread <= FORCE_SPREAD * noise:
+        innov = np.array(self._gated_innov[kind], dtype=float).reshape(-1, 2)
+        spread = math.inf
+        if len(innov) >= 3:  # about a line: a filter off in height and in vertical speed sees a ramp, not outliers
+            tt = innov[:, 0] - innov[0, 0]
+            fit = np.polyval(np.polyfit(tt, innov[:, 1], 1), tt)
+            spread = float(np.std(innov[:, 1] - fit))
+        healthy = t - self._accepted_t[other] <= HEALTHY_WITHIN_S and t - self._forced_t[other] > PROBATION_S
+        if healthy or not spread <= FORCE_SPREAD * noise:
             self.counters[f"{kind}_rejected"] += 1
             return False
         return True
@@ -505,6 +520,9 @@ class Navigator:
             self.counters[f"{kind}_forced"] += 1
             self._gated_run[kind] = 0
             self._accepted_t[kind] = t
+            other = "range" if kind == "baro" else "baro"
+            if t - self._forced_t[other] > PROBATION_S:  # forced against a sensor on probation: a correction
+                self._forced_t[kind] = t
             self._gated_innov[kind].clear()
         elif not accepted:
             self.counters[f"{kind}_gated"] += 1
@@ -536,7 +554,7 @@ class Navigator:
         else:
             if not res.accepted:  # the state is unchanged: the innovation the gate saw
                 p, _v, q = self.core.state()[0:3]
-                self._gated_innov["range"].append(r - range_model(p, q, lever, BEAM_DOWN_B)[0])
+                self._gated_innov["range"].append((t, r - range_model(p, q, lever, BEAM_DOWN_B)[0]))
             self._count_gate("range", forced, res.accepted, t)
 
     def _on_gnss(self, s) -> None:
