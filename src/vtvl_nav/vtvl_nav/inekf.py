@@ -29,19 +29,12 @@ derivation is in docs/navigation.md ("InEKF").
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
-from vtvl_common.earth import G0_M_S2, earth_rate_n
 from vtvl_common.quaternion import exp_rotvec, mul, normalize, skew, to_rotmat
-from vtvl_common.ranging import BEAM_DOWN_B
 
-from .config import NavConfig
-from .interface import ERR, UpdateResult
-from .measurements import H_POS, H_VEL, baro_dpdz, baro_pressure, imu_noise_psd4, range_model
-from .riekf import XI, _strapdown, left_jacobian
+from .riekf import KernelCore, _strapdown, left_jacobian
 from .se23 import error_dynamics_kernel
 
 __all__ = ["InEKF", "to_common", "from_common", "ad", "reset_jacobian", "transition", "inekf_predict_kernel"]
@@ -223,8 +216,12 @@ def inject(x: np.ndarray, dxi: np.ndarray) -> np.ndarray:
     return out
 
 
-class InEKF:
+class InEKF(KernelCore):
     """Right-invariant EKF on SE₂(3) with additive biases (module docstring), a :class:`FilterCore`.
+
+    The measurement models, the strapdown and the state layout are :class:`vtvl_nav.riekf.KernelCore`'s; this class
+    names its kernels (covariance ``P`` in the invariant coordinates ``(ξ_R, ξ_v, ξ_p, δb_a, δb_g)``, updates with
+    ``H = H_c T``) and maps the covariance to and from the common coordinates.
 
     Parameters
     ----------
@@ -233,82 +230,15 @@ class InEKF:
     """
 
     name = "inekf"
-
-    def __init__(self, cfg: NavConfig):
-        self.cfg = cfg
-        self._psd4 = imu_noise_psd4(cfg.imu)
-        self._earth_n = earth_rate_n(cfg.site.latitude_rad)
-        self._g = G0_M_S2
-        s = cfg.site
-        self._baro_ref = (float(s.pad_altitude_m), float(s.sea_level_pressure_pa), float(s.sea_level_temperature_k))
-        self.x = np.zeros(XI.N)
-        self.x[6] = 1.0
-        self.P = np.eye(ERR.N)  # invariant coordinates (ξ_R, ξ_v, ξ_p, δb_a, δb_g)
-        self._H_baro = np.zeros((1, ERR.N))
-        self._y1 = np.zeros(1)
-        self._R1 = np.zeros((1, 1))
+    _predict = staticmethod(inekf_predict_kernel)
+    _update = staticmethod(inekf_update_kernel)
 
     def initialize(self, p_n, v_n, q_nb, accel_bias_b, gyro_bias_b, P_common) -> None:
         """Set the estimate and map the common covariance to the invariant coordinates (``T⁻¹ P T⁻ᵀ``)."""
-        self.x[XI.P] = p_n
-        self.x[XI.V] = v_n
-        self.x[XI.Q] = normalize(np.asarray(q_nb, dtype=np.float64))
-        self.x[XI.BA] = accel_bias_b
-        self.x[XI.BG] = gyro_bias_b
+        self._set_state(p_n, v_n, q_nb, accel_bias_b, gyro_bias_b)
         Ti = from_common(self.x)
         P = Ti @ np.asarray(P_common, dtype=np.float64) @ Ti.T
         self.P = 0.5 * (P + P.T)
-
-    def predict(self, dt_s: float, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray) -> None:
-        """Strapdown (as the RIEKF's) and the invariant covariance propagation over the true ``dt_s``."""
-        inekf_predict_kernel(
-            self.x,
-            self.P,
-            float(dt_s),
-            np.ascontiguousarray(gyro_rad_s, dtype=np.float64),
-            np.ascontiguousarray(accel_m_s2, dtype=np.float64),
-            self._earth_n,
-            self._g,
-            self._psd4,
-        )
-
-    def update_baro(self, pressure_pa: float, variance_pa2: float, gate_chi2: float) -> UpdateResult:
-        """Barometer, eq. 86, linearised on the group (``H = [0 0 dh/dz | 0 …] T``)."""
-        z = self.x[2]
-        self._y1[0] = pressure_pa - baro_pressure(z, *self._baro_ref)
-        self._H_baro[0, 2] = baro_dpdz(z, *self._baro_ref)
-        self._R1[0, 0] = variance_pa2
-        nis, ok = inekf_update_kernel(self.x, self.P, self._y1, self._H_baro, self._R1, float(gate_chi2))
-        return UpdateResult(float(nis), bool(ok))
-
-    def update_range(self, range_m: float, variance_m2: float, lever_b: np.ndarray, gate_chi2: float) -> UpdateResult:
-        """Rangefinder (:func:`~vtvl_nav.measurements.range_model`), linearised on the group."""
-        rho, H = range_model(self.x[XI.P], self.x[XI.Q], lever_b, BEAM_DOWN_B)
-        if not math.isfinite(rho):
-            return UpdateResult(math.nan, False)
-        self._y1[0] = float(range_m) - rho
-        self._R1[0, 0] = variance_m2
-        nis, ok = inekf_update_kernel(self.x, self.P, self._y1, H, self._R1, float(gate_chi2))
-        return UpdateResult(float(nis), bool(ok))
-
-    def update_position(self, p_n: np.ndarray, cov: np.ndarray, gate_chi2: float) -> UpdateResult:
-        """Position (GNSS, pad): ``H = [p̂×, 0, −I, 0, 0]``."""
-        y = np.ascontiguousarray(p_n, dtype=np.float64) - self.x[XI.P]
-        c = np.ascontiguousarray(cov, dtype=np.float64)
-        nis, ok = inekf_update_kernel(self.x, self.P, y, H_POS, c, float(gate_chi2))
-        return UpdateResult(float(nis), bool(ok))
-
-    def update_velocity(self, v_n: np.ndarray, cov: np.ndarray, gate_chi2: float) -> UpdateResult:
-        """Velocity (GNSS, zero velocity on the pad): ``H = [v̂×, −I, 0, 0, 0]``."""
-        y = np.ascontiguousarray(v_n, dtype=np.float64) - self.x[XI.V]
-        c = np.ascontiguousarray(cov, dtype=np.float64)
-        nis, ok = inekf_update_kernel(self.x, self.P, y, H_VEL, c, float(gate_chi2))
-        return UpdateResult(float(nis), bool(ok))
-
-    def state(self):
-        """``(p_n, v_n, q_nb, accel_bias_b, gyro_bias_b)`` (copies)."""
-        x = self.x
-        return x[XI.P].copy(), x[XI.V].copy(), x[XI.Q].copy(), x[XI.BA].copy(), x[XI.BG].copy()
 
     def covariance_common(self) -> np.ndarray:
         """``T P Tᵀ``: the covariance in the common coordinates :data:`ERR`."""

@@ -33,6 +33,7 @@ from .measurements import H_POS, H_VEL, baro_dpdz, baro_pressure, imu_noise_psd4
 
 __all__ = [
     "RIEKF",
+    "KernelCore",
     "XI",
     "inject",
     "state_error",
@@ -314,17 +315,22 @@ def error_jacobian(x: np.ndarray, dt: float, gyro: np.ndarray, accel: np.ndarray
     return _error_jacobian(R, Rm, f, w, float(dt), np.asarray(earth_n, dtype=np.float64))
 
 
-class RIEKF:
-    """Error-state EKF with the attitude error in the navigation frame (paper §6.4), a :class:`FilterCore`.
+class KernelCore:
+    """What the two numba-kernel cores share (:class:`RIEKF` here, :class:`vtvl_nav.inekf.InEKF`): the 16-float
+    nominal state of :data:`XI` flown by the common strapdown, and the measurement models of
+    :mod:`vtvl_nav.measurements` with their Jacobians in the common coordinates :data:`ERR`. A subclass names its two
+    kernels (``_predict``: strapdown and covariance propagation; ``_update``: gate, Joseph update, injection and reset,
+    taking the common-coordinate ``H``) and its ``initialize`` / ``covariance_common``.
 
     Parameters
     ----------
     cfg : NavConfig
-        IMU noise model (``cfg.imu``), site (``cfg.site``: ISA reference for eq. 86, latitude for the earth
-        rate).
+        IMU noise model (``cfg.imu``), site (``cfg.site``: ISA reference for eq. 86, latitude for the earth rate).
     """
 
-    name = "riekf"
+    name = "kernel"
+    _predict = staticmethod(predict_kernel)
+    _update = staticmethod(update_kernel)
 
     def __init__(self, cfg: NavConfig):
         self.cfg = cfg
@@ -340,20 +346,16 @@ class RIEKF:
         self._y1 = np.zeros(1)
         self._R1 = np.zeros((1, 1))
 
-    # --- FilterCore -------------------------------------------------------------------------------------
-    def initialize(self, p_n, v_n, q_nb, accel_bias_b, gyro_bias_b, P_common) -> None:
-        """Set the nominal state and the covariance (common coordinates = this filter's error coordinates)."""
+    def _set_state(self, p_n, v_n, q_nb, accel_bias_b, gyro_bias_b) -> None:
         self.x[XI.P] = p_n
         self.x[XI.V] = v_n
         self.x[XI.Q] = normalize(np.asarray(q_nb, dtype=np.float64))
         self.x[XI.BA] = accel_bias_b
         self.x[XI.BG] = gyro_bias_b
-        P = np.array(P_common, dtype=np.float64)
-        self.P = 0.5 * (P + P.T)
 
     def predict(self, dt_s: float, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray) -> None:
-        """Strapdown and covariance propagation over the true ``dt_s`` with one IMU sample (eqs. 83-85, 89)."""
-        predict_kernel(
+        """Strapdown and covariance propagation over the true ``dt_s`` with one IMU sample (eqs. 83-85)."""
+        self._predict(
             self.x,
             self.P,
             float(dt_s),
@@ -370,7 +372,7 @@ class RIEKF:
         self._y1[0] = pressure_pa - baro_pressure(z, *self._baro_ref)
         self._H_baro[0, 2] = baro_dpdz(z, *self._baro_ref)
         self._R1[0, 0] = variance_pa2
-        nis, ok = update_kernel(self.x, self.P, self._y1, self._H_baro, self._R1, float(gate_chi2))
+        nis, ok = self._update(self.x, self.P, self._y1, self._H_baro, self._R1, float(gate_chi2))
         return UpdateResult(float(nis), bool(ok))
 
     def update_range(self, range_m: float, variance_m2: float, lever_b: np.ndarray, gate_chi2: float) -> UpdateResult:
@@ -381,25 +383,49 @@ class RIEKF:
             return UpdateResult(math.nan, False)
         self._y1[0] = float(range_m) - rho
         self._R1[0, 0] = variance_m2
-        nis, ok = update_kernel(self.x, self.P, self._y1, H, self._R1, float(gate_chi2))
+        nis, ok = self._update(self.x, self.P, self._y1, H, self._R1, float(gate_chi2))
         return UpdateResult(float(nis), bool(ok))
 
     def update_position(self, p_n: np.ndarray, cov: np.ndarray, gate_chi2: float) -> UpdateResult:
         """Position update ``h(x) = p`` (GNSS, pad position)."""
         y = np.ascontiguousarray(p_n, dtype=np.float64) - self.x[XI.P]
-        nis, ok = update_kernel(self.x, self.P, y, H_POS, np.ascontiguousarray(cov, dtype=np.float64), float(gate_chi2))
+        c = np.ascontiguousarray(cov, dtype=np.float64)
+        nis, ok = self._update(self.x, self.P, y, H_POS, c, float(gate_chi2))
         return UpdateResult(float(nis), bool(ok))
 
     def update_velocity(self, v_n: np.ndarray, cov: np.ndarray, gate_chi2: float) -> UpdateResult:
         """Velocity update ``h(x) = v`` (GNSS, zero velocity on the pad)."""
         y = np.ascontiguousarray(v_n, dtype=np.float64) - self.x[XI.V]
-        nis, ok = update_kernel(self.x, self.P, y, H_VEL, np.ascontiguousarray(cov, dtype=np.float64), float(gate_chi2))
+        c = np.ascontiguousarray(cov, dtype=np.float64)
+        nis, ok = self._update(self.x, self.P, y, H_VEL, c, float(gate_chi2))
         return UpdateResult(float(nis), bool(ok))
 
     def state(self):
         """``(p_n, v_n, q_nb, accel_bias_b, gyro_bias_b)`` (copies)."""
         x = self.x
         return x[XI.P].copy(), x[XI.V].copy(), x[XI.Q].copy(), x[XI.BA].copy(), x[XI.BG].copy()
+
+
+class RIEKF(KernelCore):
+    """Error-state EKF with the attitude error in the navigation frame (paper §6.4), a :class:`FilterCore`.
+
+    Parameters
+    ----------
+    cfg : NavConfig
+        IMU noise model (``cfg.imu``), site (``cfg.site``: ISA reference for eq. 86, latitude for the earth
+        rate).
+    """
+
+    name = "riekf"
+    _predict = staticmethod(predict_kernel)
+    _update = staticmethod(update_kernel)
+
+    # --- FilterCore -------------------------------------------------------------------------------------
+    def initialize(self, p_n, v_n, q_nb, accel_bias_b, gyro_bias_b, P_common) -> None:
+        """Set the nominal state and the covariance (common coordinates = this filter's error coordinates)."""
+        self._set_state(p_n, v_n, q_nb, accel_bias_b, gyro_bias_b)
+        P = np.array(P_common, dtype=np.float64)
+        self.P = 0.5 * (P + P.T)
 
     def covariance_common(self) -> np.ndarray:
         """The error covariance (its coordinates are the common ones, :data:`ERR`)."""

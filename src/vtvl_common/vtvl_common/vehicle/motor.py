@@ -21,7 +21,7 @@ curve arrays, so the plant can call them from its compiled integrator.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -179,17 +179,15 @@ class EngMotor:
         if factor == 1.0:
             return self
         thrust = self.thrust_n * factor
-        return EngMotor(
-            self.name,
-            self.manufacturer,
-            self.diameter_m,
-            self.length_m,
-            self.delays,
-            self.propellant_mass_kg,
-            self.loaded_mass_kg,
-            self.time_s,
-            _readonly(thrust),
-            _readonly(cumulative_impulse(self.time_s, thrust)),
+        return self._with_curve(self.time_s, thrust)
+
+    def _with_curve(self, time_s: np.ndarray, thrust_n: np.ndarray) -> EngMotor:
+        """The same motor (header, masses) with another thrust curve (its impulse recomputed)."""
+        return replace(
+            self,
+            time_s=_readonly(time_s),
+            thrust_n=_readonly(thrust_n),
+            cum_impulse_ns=_readonly(cumulative_impulse(time_s, thrust_n)),
         )
 
     def truncated(self, fraction: float, tail_s: float = 1e-3) -> EngMotor:
@@ -203,18 +201,7 @@ class EngMotor:
         f_c = float(np.interp(t_c, self.time_s, self.thrust_n))
         t = np.concatenate([self.time_s[keep], [t_c, t_c + tail_s]])
         f = np.concatenate([self.thrust_n[keep], [f_c, 0.0]])
-        return EngMotor(
-            self.name,
-            self.manufacturer,
-            self.diameter_m,
-            self.length_m,
-            self.delays,
-            self.propellant_mass_kg,
-            self.loaded_mass_kg,
-            _readonly(t),
-            _readonly(f),
-            _readonly(cumulative_impulse(t, f)),
-        )
+        return self._with_curve(t, f)
 
     @property
     def burn_time_s(self) -> float:
