@@ -2,14 +2,15 @@
 """The failure-injection matrix: every fault the sim injects × flight phase × seeds, through the default mission.
 
 scripts/fault_matrix.py [--quick] [--seeds N | --seed-list S ...] [--workers N | --scheduler ADDRESS|local]
-                        [--out DIR]
+                        [--out DIR] [--graph N]
 
 Each case flies the default mission (trajectory guidance, lqr_d_td on the RIEKF) in process, on the graph's cores,
 with one fault injected at the start of a phase (pad 1.0 s, ascent liftoff+0.5, coast ascent_burnout+0.3, descent
 apogee+0.5, landing burn landing_ignition+0.1; landing-motor faults once). --quick: each sensor fault in one phase
-and the motor faults, one seed (a few minutes). Writes DIR/matrix.md (verdict per fault and phase, detection
-latency), DIR/results.json (every case) and DIR/summary.json ({"cases", "completed", "hung", "nan_commands",
-"bag_incomplete", "landed"}); prints the table and the summary. docs/faults.md reads it.
+and the motor faults, one seed (a few minutes). --graph N also flies N of the cases through the node graph and
+checks that each bag holds every message the sim published (bag_incomplete). Writes DIR/matrix.md (verdict per
+fault and phase, detection latency), DIR/results.json (every case) and DIR/summary.json ({"cases", "completed",
+"hung", "nan_commands", "bag_incomplete", "landed"}); prints the table and the summary. docs/faults.md reads it.
 """
 
 from __future__ import annotations
@@ -39,6 +40,9 @@ def main(argv: list[str] | None = None) -> int:
     w.add_argument("--workers", type=int, default=None, help="process-pool size (0: in this process)")
     w.add_argument("--scheduler", default=None, help="Dask scheduler address, or 'local'")
     ap.add_argument("--out", default=None, help="output directory (default runs/fault_matrix-<time>)")
+    ap.add_argument(
+        "--graph", type=int, default=0, metavar="N", help="also fly N cases (spread over the list) through the graph"
+    )
     a = ap.parse_args(argv)
     n = a.seeds if a.seeds is not None else (1 if a.quick else 2)
     seeds = a.seed_list if a.seed_list is not None else list(range(n))
@@ -52,6 +56,14 @@ def main(argv: list[str] | None = None) -> int:
     results = matrix.run_matrix(cases, workers=a.workers, scheduler=a.scheduler)
     out = _Path(a.out) if a.out else _Path("runs") / time.strftime("fault_matrix-%Y%m%d-%H%M%S")
     out.mkdir(parents=True, exist_ok=True)
+    if a.graph > 0:  # a subset through the graph, one at a time (each run has its domain and processes)
+        step = max(1, len(cases) // a.graph)
+        for i, c in enumerate(cases[::step][: a.graph]):
+            r = matrix.run_graph_case(c, out / "graph" / f"{i:03d}")
+            print(
+                f"graph {c.spec} seed {c.seed}: {r['verdict']}, bag {'INCOMPLETE' if r['bag_incomplete'] else 'whole'}"
+            )
+            results.append(r)
     summ = matrix.summary(results)
     tab = matrix.table(results)
     (out / "results.json").write_text(json.dumps(results, indent=1))

@@ -56,3 +56,12 @@ def test_a_sensor_fault_in_the_graph_equals_the_in_process_one(tmp_path):
     np.testing.assert_array_equal(imu["gyro_rad_s"], [x.gyro_rad_s for o in res.outputs for x in o.imu])
     names = [e.name for e in bagmod.events(bag)]
     assert names.count("fault_start") == 2 and names.count("fault_end") == 1
+
+
+def test_a_matrix_case_through_the_graph_keeps_every_published_message(tmp_path):
+    from vtvl_bringup.campaign import faults as M
+
+    r = M.run_graph_case(M.FaultCase("baro:stuck@apogee+0.5", "baro", "stuck", "descent", 0), tmp_path / "g")
+    assert r["completed"] and r["exit_status"] == 0 and r["nan_commands"] == 0
+    assert r["bag_incomplete"] is False and r["bag_missing"] == {}
+    assert r["verdict"] == "landed"  # the navigation drops the frozen barometer (docs/faults.md)

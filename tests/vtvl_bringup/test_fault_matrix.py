@@ -36,9 +36,12 @@ def test_table_and_summary():
         {"target": "baro", "kind": "stuck", "phase": "descent", "completed": True, "verdict": "crashed",
          "detection_s": 0.4, "nan_commands": 0},
         {"target": "gyro", "kind": "off", "phase": "pad", "completed": False, "hung": True},
+        {"target": "baro", "kind": "bias", "phase": "pad", "completed": True, "verdict": "landed", "graph": True,
+         "bag_incomplete": True},
     ]  # fmt: skip
     t = M.table(rs)
     assert "| baro:stuck |" in t and "1 landed, 1 crashed (det 0.40 s)" in t and "1 hung (undetected)" in t
+    assert "| baro:bias (graph) | 1 landed (bag incomplete) |" in t
     s = M.summary(rs)
-    assert s == {"cases": 3, "completed": 2, "hung": 1, "nan_commands": 0, "bag_incomplete": 0, "landed": 1}
+    assert s == {"cases": 4, "completed": 3, "hung": 1, "nan_commands": 0, "bag_incomplete": 1, "landed": 2}
     json.dumps(s)

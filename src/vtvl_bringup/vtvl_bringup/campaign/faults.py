@@ -160,14 +160,48 @@ def run_matrix(
     ]
 
 
+def run_graph_case(case: FaultCase, run_dir) -> dict[str, Any]:
+    """One case through the node graph (``run_sil.py``'s default mission with ``--fault``): its verdict, and whether
+    the bag holds every message the sim published (per topic: the bag's count against the sim's ``published``)."""
+    from pathlib import Path
+
+    from vtvl_bringup.launch import sil
+    from vtvl_bringup.record import bag as bagmod
+
+    nav, guidance = sil.resolve_defaults(sil.DEFAULT_CONTROLLER, None, None)
+    opts = sil.SilOptions(
+        seed=case.seed,
+        controller=sil.DEFAULT_CONTROLLER,
+        nav=nav,
+        guidance=guidance,
+        faults=[case.spec],
+        run_dir=Path(run_dir),
+        progress=False,
+    )
+    rc, s = sil.run(opts)
+    res: dict[str, Any] = {**case.__dict__, "graph": True, "completed": rc == 0, "exit_status": rc}
+    res["verdict"] = s.get("landing") or s.get("end_reason")
+    res["nan_commands"] = sum(1 for e in s.get("faults", []) if e.get("values", {}).get("kind") == "bad_command")
+    missing: dict[str, tuple[int, int]] = {}
+    if s.get("bag"):
+        if res["verdict"] != "landed" and any(ph == "ABORT" for _a, _b, ph in bagmod.phase_spans(s["bag"])):
+            res["verdict"] = "aborted"
+        counts = bagmod.message_counts(s["bag"])
+        missing = {t: (counts.get(t, 0), n) for t, n in s.get("published", {}).items() if counts.get(t, 0) != n}
+    res["bag_incomplete"] = bool(missing) or not s.get("bag")
+    res["bag_missing"] = {t: f"{a} of {b}" for t, (a, b) in missing.items()}
+    return res
+
+
 def summary(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    """``{"cases", "completed", "hung", "nan_commands", "bag_incomplete", "landed"}`` (issue 9)."""
+    """``{"cases", "completed", "hung", "nan_commands", "bag_incomplete", "landed"}`` (issue 9); ``bag_incomplete``
+    counts the graph cases whose bag lacks a message the sim published (in-process cases record no bag)."""
     return {
         "cases": len(results),
         "completed": sum(bool(r.get("completed")) for r in results),
         "hung": sum(bool(r.get("hung")) for r in results),
         "nan_commands": sum(int(r.get("nan_commands") or 0) for r in results),
-        "bag_incomplete": 0,  # in-process cases record no bag; the graph subset counts its own
+        "bag_incomplete": sum(bool(r.get("bag_incomplete")) for r in results),
         "landed": sum(r.get("verdict") == "landed" for r in results),
     }
 
@@ -178,7 +212,8 @@ def table(results: Sequence[dict[str, Any]]) -> str:
     cols = [*PHASES, "motor"]
     rows: dict[str, dict[str, list[dict[str, Any]]]] = {}
     for r in results:
-        rows.setdefault(f"{r['target']}:{r['kind']}", {}).setdefault(r["phase"], []).append(r)
+        label = f"{r['target']}:{r['kind']}" + (" (graph)" if r.get("graph") else "")
+        rows.setdefault(label, {}).setdefault(r["phase"], []).append(r)
     used = [c for c in cols if any(c in v for v in rows.values())]
     lines = ["| fault | " + " | ".join(used) + " |", "|---|" + "---|" * len(used)]
     for name, by in rows.items():
@@ -194,7 +229,10 @@ def table(results: Sequence[dict[str, Any]]) -> str:
                 counts[str(v)] = counts.get(str(v), 0) + 1
             txt = ", ".join(f"{n} {v}" for v, n in sorted(counts.items(), key=lambda kv: -kv[1]))
             dets = sorted(r["detection_s"] for r in rs if r.get("detection_s") is not None)
-            txt += f" (det {dets[len(dets) // 2]:.2f} s)" if dets else " (undetected)"
+            if any(r.get("graph") for r in rs):
+                txt += " (bag incomplete)" if any(r.get("bag_incomplete") for r in rs) else " (bag whole)"
+            else:
+                txt += f" (det {dets[len(dets) // 2]:.2f} s)" if dets else " (undetected)"
             cells.append(txt)
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
