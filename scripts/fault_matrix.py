@@ -6,8 +6,9 @@ scripts/fault_matrix.py [--quick] [--seeds N | --seed-list S ...] [--workers N |
 
 Each case flies the default mission (trajectory guidance, lqr_d_td on the RIEKF) in process, on the graph's cores,
 with one fault injected at the start of a phase (pad 1.0 s, ascent liftoff+0.5, coast ascent_burnout+0.3, descent
-apogee+0.5, landing burn landing_ignition+0.1; landing-motor faults once). --quick: each sensor fault in one phase
-and the motor faults, one seed (a few minutes). --graph N also flies N of the cases through the node graph and
+apogee+0.5, landing burn landing_ignition+0.1; landing-motor faults once; node faults nav/guidance/control NaN for
+0.5 s or killed). --quick: each sensor and node fault in one phase and the motor faults, one seed (a few minutes).
+--graph N also flies N of the cases through the node graph, and the node stalls (wall-clock faults, graph only), and
 checks that each bag holds every message the sim published (bag_incomplete). Writes DIR/matrix.md (verdict per
 fault and phase, detection latency), DIR/results.json (every case) and DIR/summary.json ({"cases", "completed",
 "hung", "nan_commands", "bag_incomplete", "landed"}); prints the table and the summary. docs/faults.md reads it.
@@ -58,7 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     if a.graph > 0:  # a subset through the graph, one at a time (each run has its domain and processes)
         step = max(1, len(cases) // a.graph)
-        for i, c in enumerate(cases[::step][: a.graph]):
+        # the stalls on the first seed only: a wall-clock fault, whose outcome the seed changes little
+        for i, c in enumerate(cases[::step][: a.graph] + matrix.graph_cases(seeds[:1], quick=a.quick)):
             r = matrix.run_graph_case(c, out / "graph" / f"{i:03d}")
             print(
                 f"graph {c.spec} seed {c.seed}: {r['verdict']}, bag {'INCOMPLETE' if r['bag_incomplete'] else 'whole'}"

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 def test_a_malformed_fault_is_refused_before_anything_starts(tmp_path):
     for args, words in [
         (["--fault", "baro:melt@1"], "baro has no fault 'melt'"),
-        (["--fault", "gimbal:rate@1"], "not injected yet"),
+        (["--fault", "guidance:kill@1+2"], "a killed node does not come back"),
     ]:
         p = subprocess.run(
             [sys.executable, str(ROOT / "scripts" / "run_sil.py"), *args, "--run-dir", str(tmp_path / "x")],
@@ -65,3 +65,113 @@ def test_a_matrix_case_through_the_graph_keeps_every_published_message(tmp_path)
     assert r["completed"] and r["exit_status"] == 0 and r["nan_commands"] == 0
     assert r["bag_incomplete"] is False and r["bag_missing"] == {}
     assert r["verdict"] == "landed"  # the navigation drops the frozen barometer (docs/faults.md)
+
+
+def _in_process(seed, faults, **over):
+    from vtvl_bringup import paths
+    from vtvl_bringup.campaign.runner import ClosedLoop
+
+    opts = sil.SilOptions(seed=seed, controller="lqr_d_td", nav="riekf", guidance="trajectory", faults=faults, **over)
+    prep = sil.prepare(opts)
+    cl = ClosedLoop(prep.vehicle, "riekf", "lqr_d_td", config_dir=paths.config_dir(), guidance="trajectory",
+                    faults=prep.faults)  # fmt: skip
+    return cl, run_in_process(prep.vehicle, seed, cl, paths.config_dir(), faults=faults)
+
+
+def _mission(tmp_path, faults, **over):
+    opts = sil.SilOptions(
+        seed=0, controller="lqr_d_td", nav="riekf", guidance="trajectory", faults=faults, run_dir=tmp_path,
+        progress=False, **over,
+    )  # fmt: skip
+    return sil.run(opts)
+
+
+def test_nodes_publishing_nan_in_the_graph_equal_the_in_process_run(tmp_path):
+    """nav and control injected to publish NaN: the sim refuses every NaN command (a fault event each, the safe command
+    applied), no actuator ever holds a NaN, and the flight is the in-process one bit for bit (a NaN node fault is
+    deterministic: it acts at the sim time of the ticks the node answers)."""
+    from vtvl_bringup.campaign import faults as M
+
+    faults = ["nav:nan@apogee+0.5+0.3", "control:nan@landing_ignition+0.5+0.1"]
+    rc, s = _mission(tmp_path / "g", faults)
+    assert rc == 0, sil.format_summary(s)
+    assert s["node_faults"] == faults
+    refused = [f for f in s["faults"] if f["values"].get("kind") == "bad_command"]
+    assert len(refused) == 5  # 0.1 s of 20 ms ticks
+    assert M.nonfinite_actuator_ticks(s["bag"]) == 0
+    odo = bagmod.odometry_arrays(s["bag"], "/nav/odom")
+    assert np.isnan(odo["p_n"][:, 2]).sum() == 15  # 0.3 s of ticks
+    cl, res = _in_process(0, faults)
+    truth = bagmod.odometry_arrays(s["bag"])
+    np.testing.assert_array_equal(truth["p_n"], res.p_n)
+    np.testing.assert_array_equal(truth["q_nb"], res.q_nb)
+    assert sum(c.status == "nav_invalid" for c in cl.commands) == 15
+
+
+def test_a_killed_guidance_node_leaves_the_run_to_finish_without_it(tmp_path):
+    """guidance SIGKILLed in the landing burn: the run completes (the launcher expects that death), the sim records the
+    lost /guidance/motor, the control node flies upright without setpoint, the bag is whole, and the flight is the
+    in-process one bit for bit (the timeouts are wall clock, the kill's tick is not)."""
+    from vtvl_bringup.campaign import faults as M
+
+    faults = ["guidance:kill@landing_ignition+0.1"]
+    # a longer lockstep timeout: the control gives the setpoint up at 75 % of it, well before the sim gives up
+    rc, s = _mission(tmp_path / "g", faults, lockstep_timeout_s=4.0)
+    assert rc == 0, sil.format_summary(s)
+    assert s["killed_nodes"] == {"guidance": -9}
+    lost = [f for f in s["faults"] if f["values"].get("kind") == "lockstep_timeout"]
+    assert [f["values"]["topic"] for f in lost] == ["/guidance/motor"]
+    counts = bagmod.message_counts(s["bag"])
+    assert all(counts.get(t, 0) == n for t, n in s["published"].items())
+    assert M.nonfinite_actuator_ticks(s["bag"]) == 0
+    _cl, res = _in_process(0, faults, lockstep_timeout_s=4.0)
+    truth = bagmod.odometry_arrays(s["bag"])
+    np.testing.assert_array_equal(truth["p_n"], res.p_n)
+    assert s["landing"] == res.summary["landing"]
+
+
+def test_a_dead_imu_takes_the_graph_s_guidance_to_abort_as_in_process(tmp_path):
+    """The IMU stops in the descent: the navigation gives up on it after its sample timeout and goes on degraded; the
+    guidance node learns it from /nav/status (it waits for the samples the navigation used, not for ones that never
+    come) and aborts — the in-process run's flight, bit for bit."""
+    faults = ["gyro:off@apogee+0.5"]
+    _rc, s = _mission(tmp_path / "g", faults)
+    assert s.get("completed"), sil.format_summary(s)
+    assert any(ph == "ABORT" for _a, _b, ph in bagmod.phase_spans(s["bag"]))
+    cl, res = _in_process(0, faults)
+    assert any(g.phase == "ABORT" for g in cl.guidance_outputs)
+    np.testing.assert_array_equal(bagmod.odometry_arrays(s["bag"])["p_n"], res.p_n)
+
+
+def test_a_stalled_control_node_is_a_timeout_then_a_recovery(tmp_path):
+    """control stalls 3 s (wall clock) in the descent: the sim gives up on /control/cmd after its 2 s lockstep timeout
+    (a fault event, the safe command), takes it back when it answers again (fault_cleared), and the run completes with
+    every published message in the bag. A wall-clock fault: what the vehicle does is not asserted."""
+    from vtvl_bringup.campaign import faults as M
+
+    rc, s = _mission(tmp_path / "g", ["control:stall@apogee+0.5"])
+    assert rc == 0, sil.format_summary(s)
+    kinds = [(e["name"], e["values"].get("kind"), e["values"].get("topic")) for e in s["events"]]
+    assert ("fault", "lockstep_timeout", "/control/cmd") in kinds
+    assert ("fault_cleared", "lockstep_recovered", "/control/cmd") in kinds
+    counts = bagmod.message_counts(s["bag"])
+    assert all(counts.get(t, 0) == n for t, n in s["published"].items())
+    assert M.nonfinite_actuator_ticks(s["bag"]) == 0 and s["killed_nodes"] == {}
+
+
+def test_lockstep_resumes_after_the_navigation_stalls(tmp_path):
+    """The navigation stalls 3 s (wall clock) in the descent: the sim gives it (and guidance and control behind it) up
+    after 2 s, then, as they send again, waits while they work off their backlog, and takes them back (before: they
+    stayed ~100 ticks behind to the end, the sim racing on at 10 ms a tick)."""
+    from vtvl_bringup.campaign import faults as M
+
+    rc, s = _mission(tmp_path / "g", ["nav:stall@apogee+0.5"])
+    assert rc == 0, sil.format_summary(s)
+    ev = [
+        (e["name"], e["values"].get("topic")) for e in s["events"] if e["values"].get("kind", "").startswith("lockstep")
+    ]
+    for topic in ("/nav/odom", "/control/cmd", "/guidance/motor"):
+        assert ("fault", topic) in ev and ("fault_cleared", topic) in ev, ev
+    counts = bagmod.message_counts(s["bag"])
+    assert all(counts.get(t, 0) == n for t, n in s["published"].items())
+    assert M.nonfinite_actuator_ticks(s["bag"]) == 0

@@ -13,10 +13,16 @@ from vtvl_common.faults import parse_faults
 def test_cases_cover_every_kind_and_phase_and_parse():
     full = M.cases([0, 1])
     n_act = len(M.ACTUATOR_KINDS) * (len(M.PHASES) - 1)  # airborne phases only
-    assert len(full) == 2 * (4 * len(M.SENSOR_KINDS) * len(M.PHASES) + n_act + len(M.MOTOR_KINDS))
+    n_node = len(M.NODES) * len(M.NODE_KINDS) * (len(M.PHASES) - 1)
+    assert len(full) == 2 * (4 * len(M.SENSOR_KINDS) * len(M.PHASES) + n_act + len(M.MOTOR_KINDS) + n_node)
     parse_faults([c.spec for c in full])  # every spec is one the sim injects
+    assert {(c.target, c.kind) for c in full} >= {(n, k) for n in M.NODES for k in ("nan", "kill")}
+    assert ("gimbal", "rate") in {(c.target, c.kind) for c in full}
     quick = M.cases([0], quick=True)
-    assert len(quick) == 4 * len(M.SENSOR_KINDS) + len(M.ACTUATOR_KINDS) + len(M.MOTOR_KINDS)
+    n_q = 4 * len(M.SENSOR_KINDS) + len(M.ACTUATOR_KINDS) + len(M.MOTOR_KINDS) + len(M.NODES) * len(M.NODE_KINDS)
+    assert len(quick) == n_q
+    stalls = M.graph_cases([0], quick=True)
+    assert {c.target for c in stalls} == set(M.NODES) and {c.kind for c in stalls} == {"stall"}
     assert {c.phase for c in quick if c.target == "range"} == {"landing_burn"}
 
 
@@ -27,6 +33,41 @@ def test_one_case_flies_and_is_detected():
     assert r["verdict"] == "landed"  # the navigation drops the frozen barometer (tests/vtvl_nav/test_sensor_faults.py)
     # frozen after ten identical readings at 50 Hz: 9 repeats after the first, 0.18 s
     assert r["detection_s"] == pytest.approx(0.18, abs=0.03)
+
+
+@pytest.mark.slow
+def test_node_faults_in_process_are_caught_where_the_graph_catches_them():
+    """A NaN estimate for 0.5 s in the descent: the control loop's input check sees it on its first tick (the safe
+    command), nothing reaches an actuator, the flight lands. A NaN command: refused at the plant's input on every tick
+    of its window. A control node killed in the descent: the flight goes on with the sim's safe command (and falls)."""
+    nav = M.run_case(M.FaultCase("nav:nan@apogee+0.5+0.5", "nav", "nan", "descent", 0))
+    assert nav["completed"] and nav["nan_commands"] == 0 and nav["refused_commands"] == 0
+    assert nav["detection_s"] is not None and nav["detection_s"] < 0.05  # the first tick after the start
+    ctl = M.run_case(M.FaultCase("control:nan@apogee+0.5+0.2", "control", "nan", "descent", 0))
+    assert ctl["completed"] and ctl["nan_commands"] == 0
+    assert ctl["refused_commands"] == 10  # 0.2 s of 20 ms ticks, each one refused
+    dead = M.run_case(M.FaultCase("control:kill@apogee+0.5", "control", "kill", "descent", 0))
+    assert dead["completed"] and dead["verdict"] == "crashed" and dead["nan_commands"] == 0
+
+
+@pytest.mark.slow
+def test_a_landing_motor_that_does_not_light_is_an_abort_and_a_late_one_is_not():
+    """Fired, and no thrust onset ignition_timeout_s after the nominal one: guidance enters ABORT (detected 0.5 s after
+    the nominal onset, i.e. the ignition delay + the onset + 0.5 s after the fire command). A motor 0.2 s late lights
+    within the timeout: no abort (guidance flies the burn it measures)."""
+    from vtvl_guidance.config import GuidanceConfig
+
+    dud = M.run_case(M.FaultCase("landing_motor:none@0", "landing_motor", "none", "motor", 0))
+    assert dud["completed"] and dud["guidance_aborted"] and dud["verdict"] == "aborted"
+    timeout = GuidanceConfig().phases.ignition_timeout_s
+    assert timeout < dud["detection_s"] < timeout + 0.4  # + the ignition delay and the onset, on 20 ms ticks
+    late = M.run_case(M.FaultCase("landing_motor:late@0", "landing_motor", "late", "motor", 0))
+    assert late["completed"] and not late["guidance_aborted"]
+
+
+def test_a_stall_is_refused_in_process():
+    r = M.run_case(M.FaultCase("nav:stall@apogee", "nav", "stall", "descent", 0))
+    assert not r["completed"] and "wall-clock fault" in r["error"]
 
 
 def test_table_and_summary():

@@ -41,3 +41,35 @@ def test_exact_sync_joins_on_identical_stamps_and_drops_older():
     s.add("/y", 2, "y2")
     s.add("/y", 1, "y1")  # stamp 1 was dropped when 2 completed
     assert got == [(2, "x2", "y2")]
+
+
+def test_exact_sync_gives_a_lost_topic_up_until_it_is_back():
+    got = []
+    s = ExactSync(["/nav", "/sp"], lambda t, d: got.append((t, sorted(d))))
+    s.add("/nav", 1, "n1")
+    assert s.waiting_only_for("/sp") == 1 and s.waiting_only_for("/nav") is None
+    s.give_up("/sp")  # the stamp complete without it fires now
+    assert got == [(1, ["/nav"])]
+    s.add("/nav", 2, "n2")  # later stamps do not wait for it
+    assert got[-1] == (2, ["/nav"])
+    s.add("/sp", 3, "s3")  # it is back: awaited again
+    assert "/sp" not in s.lost and got[-1][0] == 2
+    s.add("/nav", 3, "n3")
+    assert got[-1] == (3, ["/nav", "/sp"])
+
+
+def test_a_lost_input_sending_again_is_told_apart_from_a_dead_one():
+    b = Barrier(["/nav", "/cmd"])
+    b.offer("/nav", 10, 1)
+    b.offer("/cmd", 10, 1)
+    b.mark_lost(["/nav", "/cmd"])  # both silent at tick 20
+    assert not b.sending_again("/nav") and not b.sending_again("/cmd")
+    b.offer("/nav", 11, 1)  # the nav is back with its backlog (an old stamp, newer than it had sent)
+    assert b.sending_again("/nav") and not b.sending_again("/cmd") and b.latest_stamp("/nav") == 11
+    b.settle("/nav")  # it stopped gaining: dead again until it sends newer still
+    assert not b.sending_again("/nav")
+    b.offer("/nav", 12, 1)
+    assert b.sending_again("/nav")
+    b.offer("/nav", 20, 1)
+    _values, recovered = b.take(20)
+    assert recovered == ["/nav"] and not b.sending_again("/nav")  # recovered: not lost any more

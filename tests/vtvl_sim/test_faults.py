@@ -72,12 +72,38 @@ def test_the_grammar_and_its_errors():
         ("baro:off", "cannot parse"),
         ("landing_motor:weak=1.2@0", "impulse factor"),
         ("range:off@landing_ignition-0.2", "cannot be negative"),
+        ("nav:kill@1+2", "a killed node does not come back"),
+        ("guidance:stall=2@1+2", "takes no duration"),
+        ("control:nan=3@1", "takes no size"),
     ]:
         with pytest.raises(FaultSpecError, match=words) as err:
             parse_fault(bad)
         assert bad in str(err.value)  # names the spec
-    with pytest.raises(FaultSpecError, match="not injected yet"):
-        parse_faults(["control:kill@1"])
+    assert [f.kind for f in parse_faults(["control:kill@1", "nav:stall=4@apogee", "gimbal:rate@2"])] == [
+        "kill",
+        "stall",
+        "rate",
+    ]
+
+
+def test_node_faults_act_at_the_sim_time_of_the_ticks_they_answer():
+    from vtvl_common.faults import NodeFaults, node_faults_param
+
+    specs = parse_faults(["nav:nan@apogee+0.5+0.2", "nav:stall=2@3.0", "control:kill@4.0", "nav:kill@9.0"])
+    assert node_faults_param(specs, "nav") == "nav:nan@apogee+0.5+0.2;nav:stall=2@3.0;nav:kill@9.0"
+    nav = NodeFaults(node_faults_param(specs, "nav"), "nav")  # as the node reads its parameter
+    assert nav.needs_events and not NodeFaults("control:kill@4.0", "control").needs_events
+    assert not nav.nan(6.6)  # the event has not happened: nothing starts
+    nav.on_event("apogee", 6.0)
+    nav.on_event("apogee", 7.0)  # the first occurrence counts
+    assert [nav.nan(t) for t in (6.49, 6.5, 6.69, 6.7)] == [False, True, True, False]
+    assert nav.due(2.99) == [] and [s.kind for s in nav.due(3.0)] == ["stall"] and nav.due(3.01) == []  # once
+    assert not nav.killed(8.99) and nav.killed(9.0) and nav.killed(20.0)
+    assert [s.kind for s in nav.due(9.0)] == ["kill"]
+    with pytest.raises(FaultSpecError, match="not faults of the nav node"):
+        NodeFaults(specs, "nav")
+    with pytest.raises(ValueError, match="unknown node"):
+        NodeFaults([], "sim")
 
 
 # ---------------------------------------------------------------------------------------------------- kinds
@@ -241,3 +267,33 @@ def test_gimbal_offset_and_stuck():
     np.testing.assert_allclose((gx_off - gx)[after], 0.02, atol=2e-3)
     # stuck: the sine command no longer moves the gimbal (it changes only with thrust and lever arm)
     assert np.ptp(gx[after]) > 5 * np.ptp(gx_st[after])
+
+
+def test_gimbal_rate_limits_the_slew_and_nothing_else():
+    from vtvl_common.vehicle.config import VehicleConfig as V
+
+    g = V().gimbal
+    mom = (0.02, -0.015, 0.0)
+    ref = _act_flight([], moment=mom, freq=4.0)
+    fast = _act_flight(["gimbal:rate=1000@3.0"], moment=mom, freq=4.0)
+    slow = _act_flight(["gimbal:rate=0.03@3.0"], moment=mom, freq=4.0)
+    gx, t = _act(ref, "gimbal_x_rad")
+    gy, _ = _act(ref, "gimbal_y_rad")
+    # a limit the command never reaches changes nothing, bit for bit
+    np.testing.assert_array_equal(_act(fast, "gimbal_x_rad")[0], gx)
+    np.testing.assert_array_equal(_act(fast, "gimbal_y_rad")[0], gy)
+    sx, _ = _act(slow, "gimbal_x_rad")
+    sy, _ = _act(slow, "gimbal_y_rad")
+    before, after = t < 2.99, (t > 3.1) & (t < 4.0)
+    np.testing.assert_array_equal(sx[before], gx[before])
+    per_tick = 0.03 * max(V().integration.tick_s, g.sample_s)
+    for nominal, limited in ((gx, sx), (gy, sy)):
+        assert np.abs(np.diff(nominal[after])).max() > 3 * per_tick  # the command slews faster than the limit
+        # the limited gimbal never does (10 % for the thrust and lever arm changing between command and use)
+        assert np.abs(np.diff(limited[after])).max() <= 1.1 * per_tick
+        # and it still goes where it is told: far from the commanded deflection, each step is toward it
+        n, lim = nominal[after], limited[after]
+        far = np.abs(n[1:] - lim[:-1]) > 2 * per_tick
+        assert far.sum() > 10
+        toward = np.sign(np.diff(lim))[far] == np.sign(n[1:] - lim[:-1])[far]
+        assert toward.mean() > 0.9

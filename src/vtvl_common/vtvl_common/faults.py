@@ -32,8 +32,9 @@ __all__ = [
     "parse_fault",
     "parse_faults",
     "describe_kinds",
-    "NOT_INJECTED",
-    "check_implemented",
+    "NODES",
+    "NodeFaults",
+    "node_faults_param",
 ]
 
 #: flight events a fault can start at (the plant's :class:`~vtvl_sim.plant.Event` names)
@@ -74,7 +75,7 @@ KINDS: dict[str, dict[str, tuple[str | None, float | None, str]]] = {
     **{s: {k: (n, _SENSOR_DEFAULTS[s].get(k), doc) for k, (n, doc) in _SENSOR_KINDS.items()} for s in SENSORS},
     "gimbal": {
         "stuck": (None, None, "frozen at its angle when the fault starts"),
-        "rate": ("rate_rad_s", 0.5, "slew rate limited to SIZE rad/s"),
+        "rate": ("rate_rad_s", 2.0, "deflection slew rate limited to SIZE rad/s per axis"),
         "offset": ("offset_rad", 0.02, "SIZE rad added to both axes (a misaligned mount)"),
     },
     "wheel": {
@@ -90,7 +91,11 @@ KINDS: dict[str, dict[str, tuple[str | None, float | None, str]]] = {
     **{
         n: {
             "kill": (None, None, "the node is killed (SIGKILL) at START"),
-            "stall": ("stall_s", 1.0, "the node stops replying for SIZE wall-clock seconds (not deterministic)"),
+            "stall": (
+                "stall_s",
+                3.0,
+                "the node stops replying for SIZE wall-clock seconds (graph only; not deterministic)",
+            ),
             "nan": (None, None, "the node publishes NaN in every float field"),
         }
         for n in ("nav", "guidance", "control")
@@ -98,10 +103,8 @@ KINDS: dict[str, dict[str, tuple[str | None, float | None, str]]] = {
 }
 
 
-#: the faults the sim does not inject yet (issue 9 is adding them): they parse but are refused
-NOT_INJECTED = frozenset(
-    {("gimbal", "rate"), *((n, k) for n in ("nav", "guidance", "control") for k in ("kill", "stall", "nan"))}
-)
+#: the GNC nodes a fault can target: each acts on its own faults, at the sim time of the tick it answers
+NODES = ("nav", "guidance", "control")
 
 
 class FaultSpecError(ValueError):
@@ -201,24 +204,81 @@ def parse_fault(text: str) -> FaultSpec:
     dur = math.inf if m["dur"] is None else float(m["dur"])
     if not dur > 0:
         raise _fail(s, "a duration must be > 0")
+    if kind in ("kill", "stall") and base in NODES and m["dur"] is not None:
+        why = "a killed node does not come back" if kind == "kill" else "a stall lasts its SIZE (wall-clock seconds)"
+        raise _fail(s, f"{base}:{kind} takes no duration: {why}")
     axis = AXES.index(ax) if ax else None
     return FaultSpec(s, target, kind, size, start_s, start_event, offset, dur, axis)
 
 
 def parse_faults(texts) -> list[FaultSpec]:
-    """Parse a list of specs (the ``--fault`` options and the run config's ``faults:``) that the sim can inject; the
-    first malformed or not yet injectable one raises :class:`FaultSpecError`."""
+    """Parse a list of specs (the ``--fault`` options and the run config's ``faults:``); the first malformed one
+    raises :class:`FaultSpecError`."""
     if isinstance(texts, str):
         texts = [texts]
-    return [check_implemented(parse_fault(t)) for t in (texts or [])]
+    return [parse_fault(t) for t in (texts or [])]
 
 
-def check_implemented(spec: FaultSpec) -> FaultSpec:
-    """The spec, if the sim can inject it (not in :data:`NOT_INJECTED`); else :class:`FaultSpecError` saying so."""
-    base = spec.target.split(".")[0]
-    if (base, spec.kind) in NOT_INJECTED:
-        raise _fail(spec.text, f"{base}:{spec.kind} is not injected yet (see '--fault help')")
-    return spec
+def node_faults_param(specs: list[FaultSpec], node: str) -> str:
+    """The ``faults`` parameter of GNC node ``node``: its specs, ';'-separated (what :class:`NodeFaults` reads)."""
+    return ";".join(s.text for s in specs if s.target == node)
+
+
+class NodeFaults:
+    """The faults injected into one GNC node, acted on by the node itself at the sim time of each tick it answers
+    (ROS-free: the nodes and the in-process runner share it).
+
+    ``nan``: every float of the node's outputs is NaN while active. ``kill``: the node is gone from START (a node
+    kills itself with SIGKILL at the first tick it answers at or after START — the sim time of a kill is then exact;
+    in process the node's outputs stop). ``stall``: the node stops answering for ``SIZE`` wall-clock seconds at the
+    first tick at or after START (a sleep in its callback; the graph only).
+
+    A START at a flight event needs the event's time: :meth:`on_event` with each /vehicle/events entry. An event is
+    published in the tick it happens in, as the samples a node answers; with an offset under one tick the first
+    tick's outcome may depend on which arrived first (use an offset of a tick or more for an exact start).
+    """
+
+    def __init__(self, specs: list[FaultSpec] | str, node: str):
+        if node not in NODES:
+            raise ValueError(f"unknown node {node!r}; nodes: {', '.join(NODES)}")
+        if isinstance(specs, str):
+            specs = parse_faults([t for t in specs.split(";") if t.strip()])
+        wrong = [s.text for s in specs if s.target != node]
+        if wrong:
+            raise FaultSpecError(f"faults {wrong} are not faults of the {node} node")
+        self.node = node
+        self.specs = list(specs)
+        self.events: dict[str, float] = {}
+        self._fired: set[int] = set()
+
+    def __bool__(self) -> bool:
+        return bool(self.specs)
+
+    @property
+    def needs_events(self) -> bool:
+        """Whether a START is a flight event (the node must then listen to /vehicle/events)."""
+        return any(s.start_event is not None for s in self.specs)
+
+    def on_event(self, name: str, t_s: float) -> None:
+        """A flight event happened (its first occurrence counts)."""
+        self.events.setdefault(name, float(t_s))
+
+    def nan(self, t_s: float) -> bool:
+        """Whether the node's outputs of the tick at ``t_s`` are NaN."""
+        return any(s.kind == "nan" and s.active(t_s + 1e-9, self.events) for s in self.specs)
+
+    def killed(self, t_s: float) -> bool:
+        """Whether the node is dead at the tick ``t_s`` (a ``kill`` has started)."""
+        return any(s.kind == "kill" and s.active(t_s + 1e-9, self.events) for s in self.specs)
+
+    def due(self, t_s: float) -> list[FaultSpec]:
+        """The ``kill`` and ``stall`` faults whose START has come at the tick ``t_s``, each returned once."""
+        out = []
+        for i, s in enumerate(self.specs):
+            if s.kind in ("kill", "stall") and i not in self._fired and s.active(t_s + 1e-9, self.events):
+                self._fired.add(i)
+                out.append(s)
+        return out
 
 
 def describe_kinds() -> str:
@@ -226,7 +286,6 @@ def describe_kinds() -> str:
     lines = []
     for target, kinds in KINDS.items():
         for kind, (size, default, doc) in kinds.items():
-            todo = "  [not injected yet]" if (target, kind) in NOT_INJECTED else ""
             sz = f"={size} (default {default:g})" if size is not None else ""
-            lines.append(f"  {target}:{kind}{sz}  — {doc}{todo}")
+            lines.append(f"  {target}:{kind}{sz}  — {doc}")
     return "\n".join(lines)

@@ -9,9 +9,10 @@ the in-process runner alike. Per tick:
   the design point assumes still air) and height;
 * **checks** — a non-finite or non-unit estimate gives the safe command (zero) and status
   ``nav_invalid``; a missing or malformed setpoint is replaced by the default (upright, zero rates,
-  zero velocity) with status ``no_setpoint`` / ``bad_setpoint``; a law that raises, returns a non-finite
-  command or (``loop.realtime`` only) misses its deadline is replaced for that tick by the fallback law
-  (a discrete LQR; status ``fallback``, counted);
+  zero velocity; the last landing ignition time a setpoint gave is kept: the loss of guidance in the landing
+  burn does not make the loop forget the thrust) with status ``no_setpoint`` / ``bad_setpoint``; a law that
+  raises, returns a non-finite command or (``loop.realtime`` only) misses its deadline is replaced for that
+  tick by the fallback law (a discrete LQR; status ``fallback``, counted);
 * **cascade** — a ``velocity`` or ``acceleration`` setpoint is turned into an attitude setpoint
   (PI on the horizontal velocity → horizontal acceleration → thrust direction, tilt limited) for the
   attitude laws; the velocity laws (Second Model) take the velocity setpoint themselves;
@@ -91,6 +92,7 @@ class ControlLoop:
         self.compute_s: list[float] = []
         self._v_int = np.zeros(2)
         self._was_powered = False
+        self._last_ignition_s: float | None = None  # the last landing ignition time a valid setpoint gave
 
     def warm_up(self) -> None:
         """Run the law once on the pad and once under thrust (numba compiles on first call, a solver sets up its
@@ -107,6 +109,7 @@ class ControlLoop:
         self.compute_s.clear()
         self._v_int = np.zeros(2)
         self._was_powered = False
+        self._last_ignition_s = None
 
     def context(self, nav: NavInput, sp: Setpoint) -> Context:
         """The vehicle at this tick (see the module docstring)."""
@@ -157,11 +160,16 @@ class ControlLoop:
 
     def step(self, nav: NavInput, sp: Setpoint | None) -> Command:
         status = "ok"
-        if sp is None:
-            sp, status = DEFAULT_SETPOINT, "no_setpoint"
-        elif not sp.finite():
-            sp, status = DEFAULT_SETPOINT, "bad_setpoint"
-            self.counters["bad_setpoint"] += 1
+        if sp is not None and sp.finite():
+            li = sp.landing_ignition_s
+            if li is not None and math.isfinite(li):
+                self._last_ignition_s = float(li)
+        else:
+            status = "no_setpoint" if sp is None else "bad_setpoint"
+            self.counters[status] += 1
+            sp = DEFAULT_SETPOINT
+            if self._last_ignition_s is not None:
+                sp = Setpoint(landing_ignition_s=self._last_ignition_s)
         if not nav.finite():
             self.counters["nav_invalid"] += 1
             self.law.reset()

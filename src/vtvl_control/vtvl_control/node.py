@@ -5,14 +5,24 @@ Message-driven lockstep participant: for each tick it joins ``/nav/odom`` and ``
 ``/guidance/setpoint`` when ``use_setpoint``, ``/nav/status`` when ``use_nav_status``) on their exact stamp,
 runs :meth:`vtvl_control.loop.ControlLoop.step` and publishes ``/control/cmd`` and ``/control/status``
 stamped on the tick. Without a guidance node the setpoint is the loop's default (upright, at rest).
+
+Setpoint loss (the guidance node died or stalls): once a tick's other inputs have waited ``setpoint_timeout_s``
+(wall clock, never in a healthy run) for its setpoint, the node stops awaiting the setpoint until one arrives again
+and flies the loop's loss behaviour (upright, the last landing ignition time known: ``ControlLoop.step`` with no
+setpoint) — the lockstep's answer to PX4's offboard-loss failsafe. Injected faults: ``control:nan|kill|stall``
+(:mod:`vtvl_common.ros.node_faults`).
 """
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -20,6 +30,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from vtvl_common.lockstep import ExactSync
 from vtvl_common.params import ConfigError
 from vtvl_common.ros import conversions as cv
+from vtvl_common.ros.node_faults import NodeFaultHook
 from vtvl_common.ros.params import declare_schema, read_schema
 from vtvl_common.ros.qos import LOCKSTEP_QOS
 from vtvl_common.ros.spin import spin_node
@@ -40,6 +51,8 @@ class ControlNode(Node):
         declare_schema(self, VehicleConfig, prefix="vehicle.")
         self.use_setpoint = bool(self.declare_parameter("use_setpoint", False).value)
         self.use_status = bool(self.declare_parameter("use_nav_status", False).value)
+        self.setpoint_timeout_s = float(self.declare_parameter("setpoint_timeout_s", 1.5).value)
+        self.faults = NodeFaultHook(self, "control")
         self.cfg: ControlConfig = read_schema(self, ControlConfig)
         vehicle: VehicleConfig = read_schema(self, VehicleConfig, prefix="vehicle.")
         try:
@@ -70,6 +83,24 @@ class ControlNode(Node):
         if self.use_status:
             self.create_subscription(DiagnosticArray, "/nav/status", lambda m: self._add("status", m), q)
         self.last_ns = -1
+        self._sp_wait: tuple[int, float] | None = None  # (stamp waiting only for its setpoint, since)
+        if self.use_setpoint:
+            self.create_timer(0.05, self.on_watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+
+    def on_watchdog(self) -> None:
+        t_ns = self.sync.waiting_only_for("setpoint")
+        if t_ns is None:
+            self._sp_wait = None
+            return
+        if self._sp_wait is None or self._sp_wait[0] != t_ns:
+            self._sp_wait = (t_ns, time.monotonic())
+        elif time.monotonic() - self._sp_wait[1] >= self.setpoint_timeout_s:
+            self.get_logger().warning(
+                f"no /guidance/setpoint stamped {t_ns * 1e-9:.3f} s within {self.setpoint_timeout_s} s: "
+                "flying without setpoint (upright) until one arrives"
+            )
+            self._sp_wait = None
+            self.sync.give_up("setpoint")
 
     def _add(self, part: str, msg) -> None:
         self.sync.add(part, cv.stamp_ns(msg.header.stamp), msg)
@@ -83,11 +114,15 @@ class ControlNode(Node):
         if "status" in parts:
             degraded = any(msg == "degraded" for _t, _n, msg, _v in cv.event_fields(parts["status"]))
         nav = NavInput(t_ns * 1e-9, p, v, q, w, cv.encoder_speed(parts["encoder"]), degraded)
-        sp: Setpoint | None = DEFAULT_SETPOINT
+        sp: Setpoint | None = None if self.use_setpoint else DEFAULT_SETPOINT  # None: the setpoint was given up
         if "setpoint" in parts:
             _t, mode, q_nd, w_d, v_n, a_n, li = cv.setpoint_fields(parts["setpoint"])
             sp = None if mode is None else Setpoint(mode, q_nd, w_d, v_n, a_n, li)
         cmd = self.loop.step(nav, sp)
+        if self.faults.tick(t_ns):  # injected: NaN in every float of the outputs (the sim must refuse it)
+            self.cmd_pub.publish(cv.cmd_msg(t_ns, np.full(3, np.nan)))
+            self.status_pub.publish(cv.control_status_msg(t_ns, cmd.law, cmd.status, float("nan"), cmd.counters))
+            return
         self.cmd_pub.publish(cv.cmd_msg(t_ns, cmd.moment_b_nm))
         self.status_pub.publish(cv.control_status_msg(t_ns, cmd.law, cmd.status, cmd.compute_s, cmd.counters))
 

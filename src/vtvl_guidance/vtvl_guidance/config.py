@@ -57,6 +57,13 @@ class PhaseConfig:
     touchdown_speed_m_s: float = spec(0.5, "m/s", 0.0, 10.0, "after the landing burn: at rest below this speed")
     touchdown_accel_g: float = spec(3.0, "-", 1.5, 100.0, "after the landing burn: an impact above this (g)")
     abort_invalid_s: float = spec(0.5, "s", 0.0, 10.0, "estimate invalid or degraded this long -> ABORT")
+    ignition_timeout_s: float = spec(
+        0.5,
+        "s",
+        0.05,
+        5.0,
+        "landing motor fired, no thrust onset this long after the nominal one -> ABORT (it did not ignite)",
+    )
 
 
 @dataclass(frozen=True)

@@ -504,8 +504,15 @@ class Guidance:
             t_ig = self.thrust.t_ignition
             self.phases.t_burnout_s = (t_ig if t_ig is not None else math.inf) + self.model.landing_burn_s
         self._share_next = 1.0
-        phase = self.phases.step(t, [f for _t, f in imu], np.asarray(nav.v_n, float), valid, feet)
         info: dict[str, float | str] = {"feet_height_m": feet}
+        th = self.thrust
+        if self.fired and not th.detected and th.t_fire is not None and self.phases.phase == "LANDING_BURN":
+            # no thrust onset long after the nominal one: the landing motor did not light, no landing is possible
+            late = t - (th.t_fire + self.model.ignition_delay_s + th.t_onset_nominal)
+            if late > self.cfg.phases.ignition_timeout_s:
+                info["landing_motor_failed"] = 1.0
+                self.phases.abort(t)
+        phase = self.phases.step(t, [f for _t, f in imu], np.asarray(nav.v_n, float), valid, feet)
         fire, offset = False, 0.0
         u, u_dot = _UP.copy(), None
         k = 1.0

@@ -1,7 +1,8 @@
 """Flight phases, decided from the navigation estimate and the accelerometer (never from truth or sim events).
 
 ``PAD -> ASCENT -> COAST -> DESCENT -> LANDING_BURN -> TOUCHDOWN``, and ``ABORT`` from any airborne phase when the
-estimate is invalid or degraded for ``phases.abort_invalid_s``:
+estimate is invalid or degraded for ``phases.abort_invalid_s`` (or when guidance says a landing is no longer
+possible: :meth:`PhaseMachine.abort`, the landing motor fired and not lit):
 
 * ASCENT: the specific force exceeds ``liftoff_accel_g`` for ``samples`` IMU samples (the ascent motor lifts it).
 * COAST: after ``min_ascent_s`` of ascent, the specific force stays below ``burnout_accel_g`` (thrust gone; drag
@@ -58,6 +59,11 @@ class PhaseMachine:
             self.phase = phase
             self.t_changed_s = t
             self.history.append((t, phase))
+
+    def abort(self, t_s: float) -> None:
+        """ABORT now (guidance knows a landing is no longer possible); it stays."""
+        if self.phase not in ("PAD", "TOUCHDOWN"):
+            self._go(t_s, "ABORT")
 
     def step(
         self, t_s: float, accel_samples: list[np.ndarray], v_n: np.ndarray, valid: bool, feet_height_m: float = 0.0

@@ -230,6 +230,28 @@ class SimNode(Node):
             )
         return out
 
+    def _catch_up(self, t_ns: int, wait_s: float) -> None:
+        """Wait for the lost inputs that are sending again but behind (a node back from a stall, working off its
+        backlog) while they gain on tick ``t_ns``: each wait ends when one of them sends a newer stamp, and one
+        without progress for ``wait_s`` settles them (lost again, not waited for until they send newer still). So
+        lockstep resumes after a stall, and a dead input still costs nothing per tick."""
+        b = self.barrier
+        while True:
+            # behind: a stamp below this tick (stamps only grow toward it, so the loop ends)
+            behind = [t for t in b.lost if b.sending_again(t) and b.latest_stamp(t) < t_ns]
+            if not behind:
+                return
+            before = {t: b.latest_stamp(t) for t in behind}
+
+            def moved(behind=behind, before=before) -> bool:
+                done = all(b.has(t, t_ns) for t in behind)
+                return done or any(b.latest_stamp(t) != before[t] for t in behind)
+
+            if not self._spin_until(moved, wait_s):
+                for t in behind:
+                    b.settle(t)
+                return
+
     def _inputs(self, t_ns: int, fire: bool) -> tuple[np.ndarray, bool, bool, float]:
         """Wait for tick ``t_ns``'s inputs; returns (moment command, fire latch, keep going, fire offset s)."""
         rc, b = self.run_cfg, self.barrier
@@ -242,6 +264,8 @@ class SimNode(Node):
         if b.lost:  # a lost input that came back answers this tick within a moment: give it that moment
             lost = list(b.lost)
             self._spin_until(lambda: all(b.has(t, t_ns) for t in lost), min(LOST_GRACE_S, wait_s))
+            if not rc.realtime:
+                self._catch_up(t_ns, wait_s)
         if rc.realtime:  # free-running: a fault once inputs have been missing for lockstep_timeout_s of ticks
             self.rt_missed = 0 if arrived else self.rt_missed + 1
             timed_out = self.rt_missed * self.cfg.integration.tick_s >= rc.lockstep_timeout_s

@@ -216,8 +216,10 @@ class Plant:
         Actuator faults act from the first tick that starts at or after their START (tick resolution):
         ``gimbal:offset`` adds ``SIZE`` rad to both misalignment axes, ``gimbal:stuck`` holds the lateral moment
         the gimbal was applying at START (the gimbal model is moment-commanded: holding the moment holds the angle
-        at the thrust and lever arm of that instant), ``wheel:dead`` gives no torque, ``wheel:saturated`` limits it
-        to ``SIZE`` of its maximum.
+        at the thrust and lever arm of that instant), ``gimbal:rate`` limits the slew of each axis to ``SIZE`` rad/s
+        (the commanded angle, asin of the moment over thrust × lever at the command's tick, moves at most
+        ``SIZE × tick`` per command; without thrust there is no angle to limit), ``wheel:dead`` gives no torque,
+        ``wheel:saturated`` limits it to ``SIZE`` of its maximum.
     """
 
     def __init__(
@@ -248,6 +250,7 @@ class Plant:
         self._act_faults = [f for f in faults or () if f.target in ("gimbal", "wheel")]
         self._event_t: dict[str, float] = {}  # first time of each event (actuator faults may start at one)
         self._stuck: tuple[int, float, float] | None = None  # (first command index held, u_x, u_y)
+        self._rate_angle: np.ndarray | None = None  # gimbal:rate — the last command's angles (rad), under thrust
         it = cfg.integration
         self.tick_s = float(it.tick_s)
         self.dt_s = float(it.physics_dt_s)
@@ -668,6 +671,8 @@ class Plant:
                 torque = 0.0
             elif f.target == "wheel" and f.kind == "saturated":
                 torque = min(torque, f.size * self.cfg.wheel.max_torque_nm)
+            elif f.target == "gimbal" and f.kind == "rate":
+                self._rate_limit(f.size)
             elif f.target == "gimbal" and f.kind == "stuck":
                 if self._stuck is None:
                     src = min(max(self.timing.gimbal_source(f.start_time(self._event_t)), 0), len(self._cmds) - 1)
@@ -677,6 +682,34 @@ class Plant:
                     self._cmds[j] = (ux, uy, self._cmds[j][2])
         self._P[dyn.P_MIS_X], self._P[dyn.P_MIS_Y] = mis
         self._P[dyn.P_WHEEL_MAX_TORQUE] = torque
+
+    def _rate_limit(self, rate_rad_s: float) -> None:
+        """``gimbal:rate``: the newest command's deflection angles moved at most ``rate × tick`` from the last one's
+        (per axis; a command within the rate is left as it is)."""
+        d = self._diag
+        tl = float(d[dyn.DG_THRUST_A] + d[dyn.DG_THRUST_L]) * (float(d[dyn.DG_CG]) - self.cfg.gimbal.pivot_from_tail_m)
+        ux, uy, uz = self._cmds[-1]
+        if tl <= 1e-9:  # no thrust: no moment, no angle to hold
+            self._rate_angle = None
+            return
+        s_max = math.sin(self.cfg.gimbal.limit_rad)
+
+        def angles(mx: float, my: float) -> np.ndarray:  # the deflection the plant makes of a moment (gimbal_force)
+            dv = np.array([mx, my]) / tl
+            n = float(np.hypot(*dv))
+            return np.arcsin(dv * (s_max / n) if n > s_max else dv)
+
+        want = angles(ux, uy)
+        prev = self._rate_angle
+        if prev is None:  # the fault starts (or thrust returns): from the angle the previous command asked for
+            prev = angles(*self._cmds[-2][:2]) if len(self._cmds) > 1 else np.zeros(2)
+        step = rate_rad_s * self.tick_s
+        if np.all(np.abs(want - prev) <= step):
+            self._rate_angle = want
+            return
+        ang = prev + np.clip(want - prev, -step, step)
+        self._rate_angle = ang
+        self._cmds[-1] = (tl * math.sin(ang[0]), tl * math.sin(ang[1]), uz)
 
     def _motor_event(self, tp: float, name: str, X_out, D_out, t_bp, n_done) -> Event:
         i = min(max(int(np.searchsorted(t_bp, tp - _TIME_EPS)) - 1, 0), n_done - 1)

@@ -5,9 +5,13 @@ Each case is the default mission (trajectory guidance, ``lqr_d_td`` on the RIEKF
 ``run_sil.py``) with one fault (:mod:`vtvl_common.faults`) injected at the start of a phase (:data:`PHASES`); a
 landing-motor fault is a property of the motor and has one case (phase ``motor``). A case records the verdict
 (the flight summary's words: landed / hard / tipped / relifted / crashed / timeout, or ``aborted`` when guidance
-entered ABORT), whether it completed, how many non-finite commands reached the plant's input (each one refused
-there, as the sim node refuses it), and the detection latency: the first tick after the fault's start at which
-the navigation's counters for that sensor (:data:`DETECTORS`) move, or the guidance leaves its nominal phases.
+entered ABORT), whether it completed, how many ticks an actuator's state was not finite (``nan_commands``: a NaN
+that reached an actuator; every non-finite command is refused at the plant's input, as the sim node refuses it, and
+counted as ``refused_commands``), and the detection latency: the first tick after the fault's start at which the
+navigation's counters for that sensor (:data:`DETECTORS`) move, the control loop's input checks (:data:`NODE_DETECTORS`)
+fire, or the guidance leaves its nominal phases. Node faults (``nav``/``guidance``/``control``: ``nan`` for a
+moment, ``kill``) fly in process too (:class:`~vtvl_bringup.campaign.runner.ClosedLoop` acts as the nodes do); a
+``stall`` is a wall-clock fault and flies through the graph only (:func:`graph_cases`).
 """
 
 from __future__ import annotations
@@ -18,6 +22,10 @@ from collections.abc import Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
+
+from vtvl_common.faults import NODES
 
 __all__ = [
     "PHASES",
@@ -41,7 +49,12 @@ PHASES = {
 }
 SENSOR_KINDS = ("off", "stuck", "nan", "garbage", "bias", "noise", "delayed", "intermittent")
 ACTUATOR_KINDS = (("gimbal", "stuck"), ("gimbal", "offset"), ("wheel", "dead"), ("wheel", "saturated"))
+ACTUATOR_KINDS += (("gimbal", "rate"),)
 MOTOR_KINDS = ("late", "none", "weak", "early_burnout")
+#: node faults of the in-process matrix: NaN for NODE_NAN_S seconds, or killed
+NODE_KINDS = (("nan", "+0.5"), ("kill", ""))
+#: the control loop's counters that say its inputs went bad (a NaN estimate or setpoint, a lost setpoint)
+NODE_DETECTORS = ("nav_invalid", "bad_setpoint", "no_setpoint")
 #: sensor -> the navigation counters that say it misbehaves
 DETECTORS = {
     "gyro": ("imu_nonfinite", "imu_clipped", "imu_frozen", "imu_gap", "imu_stale", "degraded_ticks"),
@@ -80,6 +93,29 @@ def cases(seeds: Sequence[int], quick: bool = False, sensors: Sequence[str] = ("
                 out.append(FaultCase(f"{target}:{kind}@{PHASES[ph]}", target, kind, ph, int(seed)))
         for kind in MOTOR_KINDS:
             out.append(FaultCase(f"landing_motor:{kind}@0", "landing_motor", kind, "motor", int(seed)))
+        for node in NODES:
+            for kind, dur in NODE_KINDS:
+                for ph in ["descent"] if quick else [p for p in PHASES if p != "pad"]:
+                    out.append(FaultCase(f"{node}:{kind}@{PHASES[ph]}{dur}", node, kind, ph, int(seed)))
+    return out
+
+
+def graph_cases(seeds: Sequence[int], quick: bool = False) -> list[FaultCase]:
+    """The graph-only cases: each node stalled (the default 3 s, beyond the sim's 2 s lockstep timeout) in the
+    descent (quick) or in every airborne phase."""
+    return [
+        FaultCase(f"{node}:stall@{PHASES[ph]}", node, "stall", ph, int(seed))
+        for seed in seeds
+        for node in NODES
+        for ph in (["descent"] if quick else [p for p in PHASES if p != "pad"])
+    ]
+
+
+def _event_times(summary: dict[str, Any]) -> dict[str, float]:
+    """First time of each flight event in a flight summary."""
+    out: dict[str, float] = {}
+    for e in summary.get("events", []):
+        out.setdefault(e["name"], float(e["t_s"]))
     return out
 
 
@@ -98,9 +134,28 @@ def run_case(case: FaultCase) -> dict[str, Any]:
 
     res: dict[str, Any] = {**case.__dict__, "completed": False}
     try:
-        prep = sil.prepare(sil.SilOptions(seed=case.seed, faults=[case.spec]))
-        cl = ClosedLoop(prep.vehicle, "riekf", "lqr_d_td", config_dir=paths.config_dir(), guidance="trajectory")
-        r = run_in_process(prep.vehicle, case.seed, cl, paths.config_dir(), faults=[case.spec])
+        nav, guidance = sil.resolve_defaults(sil.DEFAULT_CONTROLLER, None, None)
+        opts = sil.SilOptions(
+            seed=case.seed, controller=sil.DEFAULT_CONTROLLER, nav=nav, guidance=guidance, faults=[case.spec]
+        )
+        prep = sil.prepare(opts)
+        cl = ClosedLoop(
+            prep.vehicle,
+            nav,
+            sil.DEFAULT_CONTROLLER,
+            config_dir=paths.config_dir(),
+            guidance=guidance,
+            faults=prep.faults,
+        )
+        bad_actuator: list[float] = []
+
+        def check(out) -> None:  # a NaN that reached an actuator (what the sim's refusal must prevent)
+            a = out.actuators
+            vals = [*a.gimbal_rad, a.wheel_speed_rad_s, a.wheel_torque_nm, *np.atleast_1d(a.thrust_n)]
+            if not all(math.isfinite(float(x)) for x in vals):
+                bad_actuator.append(a.t_s)
+
+        r = run_in_process(prep.vehicle, case.seed, cl, paths.config_dir(), on_tick=check, faults=[case.spec])
     except Exception as exc:  # a case that breaks the stack is a finding, not a crash of the matrix
         res["error"] = f"{type(exc).__name__}: {exc}"
         return res
@@ -112,7 +167,8 @@ def run_case(case: FaultCase) -> dict[str, Any]:
         verdict="aborted" if "ABORT" in phases and verdict != "landed" else verdict,
         guidance_aborted="ABORT" in phases,
         touchdown_speed_m_s=s.get("touchdown_speed_m_s"),
-        nan_commands=sum(1 for e in s.get("faults", []) if e["values"].get("kind") == "bad_command"),
+        nan_commands=len(bad_actuator),
+        refused_commands=sum(1 for e in s.get("faults", []) if e["values"].get("kind") == "bad_command"),
         nonfinite_nav=sum(
             1 for n in cl.nav_states if not (math.isfinite(float(n.p_n.sum())) and math.isfinite(float(n.q_nb.sum())))
         ),
@@ -120,9 +176,27 @@ def run_case(case: FaultCase) -> dict[str, Any]:
     if cl.nav_states:  # the navigation's final counters (what it saw), nonzero ones only
         res["nav_counters"] = {k: v for k, v in cl.nav_states[-1].counters.items() if v}
     t0 = _fault_start(s)
+    if case.target in NODES:  # the node acts on its own fault: its start is the spec's, on the flight's events
+        t0 = next(iter(cl.node_faults[case.target].specs)).start_time(_event_times(s))
+    elif case.target == "landing_motor":  # a property of the motor: it shows from the fire command on
+        t0 = _event_times(s).get("landing_fire_command")
     res["fault_start_t_s"] = t0
     det = None
-    if t0 is not None and cl.nav_states:
+    if t0 is not None and case.target in NODES:
+        if case.kind == "kill":  # the sim misses the node's answer at the first tick it is gone
+            det = 0.0
+        else:
+            before: dict = {}
+            for c in cl.commands:
+                if c.t_s < t0:
+                    before = c.counters
+                elif any(c.counters.get(k, 0) > before.get(k, 0) for k in NODE_DETECTORS):
+                    det = c.t_s - t0
+                    break
+            refused = [e["t_s"] for e in s.get("faults", []) if e["values"].get("kind") == "bad_command"]
+            if refused and (det is None or refused[0] - t0 < det):
+                det = refused[0] - t0
+    elif t0 is not None and cl.nav_states:
         keys = DETECTORS.get(case.target, ())
         before = None
         for n in cl.nav_states:
@@ -181,16 +255,33 @@ def run_graph_case(case: FaultCase, run_dir) -> dict[str, Any]:
     rc, s = sil.run(opts)
     res: dict[str, Any] = {**case.__dict__, "graph": True, "completed": rc == 0, "exit_status": rc}
     res["verdict"] = s.get("landing") or s.get("end_reason")
-    res["nan_commands"] = sum(1 for e in s.get("faults", []) if e.get("values", {}).get("kind") == "bad_command")
+    res["refused_commands"] = sum(1 for e in s.get("faults", []) if e.get("values", {}).get("kind") == "bad_command")
+    res["node_faults"] = s.get("node_faults", [])
+    res["killed_nodes"] = s.get("killed_nodes", {})
     missing: dict[str, tuple[int, int]] = {}
+    res["nan_commands"] = 0
     if s.get("bag"):
         if res["verdict"] != "landed" and any(ph == "ABORT" for _a, _b, ph in bagmod.phase_spans(s["bag"])):
             res["verdict"] = "aborted"
+        res["nan_commands"] = nonfinite_actuator_ticks(s["bag"])
         counts = bagmod.message_counts(s["bag"])
         missing = {t: (counts.get(t, 0), n) for t, n in s.get("published", {}).items() if counts.get(t, 0) != n}
     res["bag_incomplete"] = bool(missing) or not s.get("bag")
     res["bag_missing"] = {t: f"{a} of {b}" for t, (a, b) in missing.items()}
     return res
+
+
+def nonfinite_actuator_ticks(bag) -> int:
+    """How many /truth/actuators messages of a bag hold a non-finite value in a field the joint uses (gimbal
+    deflections, wheel speed and torque, thrusts; the message's other fields are NaN by convention): a NaN that
+    reached an actuator."""
+    from vtvl_bringup.record import bag as bagmod
+    from vtvl_common.ros.conversions import ACTUATOR_JOINTS
+
+    j = bagmod.joint_state_arrays(bag)["joints"]
+    gx, gy, wheel, ascent, landing = (j[n] for n in ACTUATOR_JOINTS)
+    used = [gx["position"], gy["position"], wheel["velocity"], wheel["effort"], ascent["effort"], landing["effort"]]
+    return int((~np.all(np.isfinite(np.vstack(used)), axis=0)).sum())
 
 
 def summary(results: Sequence[dict[str, Any]]) -> dict[str, Any]:

@@ -103,6 +103,9 @@ def bag_nav_config(bag: str | os.PathLike, gnss: bool | None = None) -> tuple[Na
     pf = _params_file(bag)
     if pf is not None:
         flat = load_params_file(pf, "vtvl_nav")
+        # the node's injected faults (docs/faults.md) are a parameter of the node, not of the filter: the replay
+        # evaluates the filter (a nav:nan fault's NaN outputs are the node's, and are not replayed)
+        flat.pop("faults", None)
         cfg = from_flat(NavConfig, flat, source=str(pf)) if flat else None
     else:
         cfg = None

@@ -12,6 +12,7 @@ tests/graph/test_control_graph.py).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -187,6 +188,11 @@ class ClosedLoop:
         fires the landing motor), as ``run_sil.py --guidance``; None: the control loop's default setpoint.
     guidance_overrides : dict, optional
         ``GuidanceConfig`` keys, as ``--guidance-set``.
+    faults : list of str or FaultSpec, optional
+        The run's fault specs; the node faults among them act here as in the graph's nodes
+        (:class:`vtvl_common.faults.NodeFaults`): ``nan`` makes that node's outputs NaN, ``kill`` ends them (what
+        the sim then applies is its timeout's: the safe command, no new fire). ``stall`` is a wall-clock fault of
+        the graph only and is refused here.
     """
 
     def __init__(
@@ -200,9 +206,11 @@ class ClosedLoop:
         nav_start=None,
         guidance: str | None = None,
         guidance_overrides=None,
+        faults=None,
     ):
         from vtvl_bringup.campaign.nav import NodeTicks
         from vtvl_bringup.launch.nav_tuning import nav_config
+        from vtvl_common.faults import NODES, NodeFaults, parse_fault
         from vtvl_common.params import from_flat
         from vtvl_control.config import ControlConfig
         from vtvl_control.design import VehicleDesign
@@ -212,6 +220,11 @@ class ClosedLoop:
 
         self.vehicle = vehicle
         self.nav_kind = nav
+        specs = [parse_fault(f) if isinstance(f, str) else f for f in faults or ()]
+        stalls = [f.text for f in specs if f.target in NODES and f.kind == "stall"]
+        if stalls:
+            raise ValueError(f"{stalls}: a stall is a wall-clock fault; fly it through the graph (run_sil.py --fault)")
+        self.node_faults = {n: NodeFaults([f for f in specs if f.target == n], n) for n in NODES}
         self.nav_cfg = nav_cfg if nav_cfg is not None else nav_config(vehicle)
         self.navigator = None if nav == "truth" else Navigator(self.nav_cfg, make_core(nav, self.nav_cfg))
         self.ticks = None if nav == "truth" else NodeTicks(self.nav_cfg, vehicle)
@@ -239,6 +252,11 @@ class ClosedLoop:
         from vtvl_control.interface import NavInput
 
         t_ns = k * self.tick_ns
+        t_s = t_ns * 1e-9
+        nf = self.node_faults
+        for ev in out.events:
+            for f in nf.values():
+                f.on_event(ev.name, ev.t_s)
         if self.navigator is None:
             tr = out.truth
             p, v, q, w = as_sent(tr.p_n, tr.v_n, tr.q_nb, tr.omega_b)
@@ -253,24 +271,41 @@ class ClosedLoop:
                 raise RuntimeError(f"navigation produced no estimate for tick {t_ns * 1e-9:.3f} s")
             p, v, q, w = as_sent(s.p_n, s.v_n, s.q_nb, s.omega_b)
             degraded = s.mode == "degraded" and self.nav_kind in FILTERS
-        nav = NavInput(t_ns * 1e-9, p, v, q, w, float(out.actuators.wheel_speed_rad_s), degraded)
+        if nf["nav"].killed(t_s):  # no estimate: guidance and control wait for it; the sim times out on them all
+            self._cmd = np.zeros(3)
+            return
+        if nf["nav"].nan(t_s):
+            p, v, q, w = (np.full(np.shape(x), np.nan) for x in (p, v, q, w))
+        nav = NavInput(t_s, p, v, q, w, float(out.actuators.wheel_speed_rad_s), degraded)
         sp = _default_setpoint()
         if self.guidance is not None:
             from vtvl_guidance.mission import NavEstimate
 
             from vtvl_control.interface import Setpoint
 
-            g = self.guidance.step(
-                NavEstimate(t_ns * 1e-9, p, v, q, w, degraded),
-                # sample times as the graph's node gets them: through an integer-nanosecond stamp
-                [(round(float(s.t_s) * 1e9) * 1e-9, np.array([float(x) for x in s.accel_m_s2])) for s in out.imu],
-            )
-            self.guidance_outputs.append(g)
-            sp = Setpoint("attitude", g.q_nd, g.omega_d_b, landing_ignition_s=g.landing_ignition_s)
-            self._fire = (g.fire or self._fire[0], g.fire_offset_s if g.fire else self._fire[1])
+            sp = None  # the guidance node is gone: the control node gives its setpoint up
+            if not nf["guidance"].killed(t_s):
+                g = self.guidance.step(
+                    NavEstimate(t_s, p, v, q, w, degraded),
+                    # sample times as the graph's node gets them: through an integer-nanosecond stamp
+                    [(round(float(s.t_s) * 1e9) * 1e-9, np.array([float(x) for x in s.accel_m_s2])) for s in out.imu],
+                )
+                self.guidance_outputs.append(g)
+                if nf["guidance"].nan(t_s):  # a NaN setpoint, a NaN fire flag (not a fire)
+                    nan3 = np.full(3, np.nan)
+                    sp = Setpoint("attitude", np.full(4, np.nan), nan3, landing_ignition_s=math.nan)
+                else:  # the graph's /guidance/motor: fire = the core has fired, with this tick's offset
+                    sp = Setpoint("attitude", g.q_nd, g.omega_d_b, landing_ignition_s=g.landing_ignition_s)
+                    if self.guidance.fired and not self._fire[0]:
+                        self._fire = (True, g.fire_offset_s)
+        if nf["control"].killed(t_s):
+            self._cmd = np.zeros(3)
+            return
         cmd = self.loop.step(nav, sp)
         self.commands.append(cmd)
         self._cmd = np.array([float(x) for x in cmd.moment_b_nm])
+        if nf["control"].nan(t_s):
+            self._cmd = np.full(3, np.nan)
 
     def step(self, t_s: float):
         return self._cmd, self._fire[0], self._fire[1]

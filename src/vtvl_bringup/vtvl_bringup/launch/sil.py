@@ -19,7 +19,7 @@ from vtvl_bringup import paths
 from vtvl_bringup.launch.launcher import DomainLease, Graph, executable
 from vtvl_bringup.launch.nav_tuning import nav_config
 from vtvl_bringup.launch.open_loop import OpenLoopConfig
-from vtvl_common.faults import FaultSpecError, parse_faults
+from vtvl_common.faults import NODES, FaultSpecError, node_faults_param, parse_faults
 from vtvl_common.params import ConfigError, flatten, from_flat, load_params_file, params_yaml
 from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_common.vehicle.motor import EngError, load_eng
@@ -111,6 +111,7 @@ class Prepared:
     vehicle: VehicleConfig
     sources: list[Path]
     params: dict[str, dict[str, Any]]
+    faults: list = field(default_factory=list)  # the parsed fault specs (vtvl_common.faults.FaultSpec)
 
 
 def prepare(opts: SilOptions) -> Prepared:
@@ -167,11 +168,21 @@ def prepare(opts: SilOptions) -> Prepared:
     ol = from_flat(OpenLoopConfig, opts.open_loop, source="--open-loop")
     fault_specs = [(str(src), f) for src in opts.config_files for f in config_faults(src)]
     fault_specs += [("--fault", f) for f in opts.faults]
+    specs = []
+    runs = {
+        "nav": opts.nav in FILTER_NAVS,
+        "guidance": opts.guidance != "none",
+        "control": is_feedback(opts.controller),
+    }
     for where, text in fault_specs:
         try:
-            parse_faults([text])
+            specs += parse_faults([text])
         except FaultSpecError as exc:
             raise ConfigError(where, "faults", str(exc)) from None
+        node = specs[-1].target
+        if node in runs and not runs[node]:
+            need = {"nav": "a filter (--nav riekf|ekf|inekf|ukf)", "guidance": "--guidance", "control": "--controller"}
+            raise ConfigError(where, "faults", f"fault {text!r}: this run has no {node} node to fault ({need[node]})")
     run = SimRunConfig(
         seed=opts.seed,
         faults=";".join(t for _w, t in fault_specs),
@@ -207,12 +218,18 @@ def prepare(opts: SilOptions) -> Prepared:
         ctrl_flat = {**flatten(ctrl), **{f"vehicle.{k}": v for k, v in flatten(vehicle).items()}}
         ctrl_flat["use_nav_status"] = opts.nav in FILTER_NAVS
         ctrl_flat["use_setpoint"] = opts.guidance != "none"
+        ctrl_flat["faults"] = node_faults_param(specs, "control")
+        # the control gives a silent guidance up before the sim gives the control up (a slow solve under load is
+        # not a loss: the guidance node would have to take 1.5 s over one tick)
+        ctrl_flat["setpoint_timeout_s"] = 0.75 * opts.lockstep_timeout_s
     guid_flat: dict[str, Any] = {}
     if opts.guidance != "none":
         from vtvl_guidance.config import GuidanceConfig
 
         gcfg = from_flat(GuidanceConfig, {"scheme": opts.guidance, **opts.guidance_overrides}, source="--guidance-set")
         guid_flat = {**flatten(gcfg), **{f"vehicle.{k}": v for k, v in flatten(vehicle).items()}}
+        guid_flat["use_nav_status"] = opts.nav in FILTER_NAVS
+        guid_flat["faults"] = node_faults_param(specs, "guidance")
     params = {
         "vtvl_sim": flatten(plant_vehicle),
         "run": flatten(run),
@@ -221,7 +238,7 @@ def prepare(opts: SilOptions) -> Prepared:
         "vtvl_control": ctrl_flat,
         "vtvl_guidance": guid_flat,
     }
-    return Prepared(vehicle, sources, params)
+    return Prepared(vehicle, sources, params, specs)
 
 
 def config_faults(path: str | Path) -> list[str]:
@@ -299,7 +316,7 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     nodes = {
         "vtvl_sim": sim_params,
         "vtvl_open_loop": prep.params["vtvl_open_loop"],
-        "vtvl_nav": prep.params["vtvl_nav"],
+        "vtvl_nav": {**prep.params["vtvl_nav"], "faults": node_faults_param(prep.faults, "nav")},
         "vtvl_control": prep.params["vtvl_control"],
         "vtvl_guidance": prep.params["vtvl_guidance"],
         "vtvl_recorder": {"bag_path": str(bag), "topics": list(recorded), "types": list(recorded.values())},
@@ -307,6 +324,9 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     params_file = run_dir / "params.yaml"
     params_file.write_text(params_yaml(nodes))
 
+    # a node injected to be killed is expected to die: the run goes on without it (the sim times out on what it no
+    # longer sends and applies the safe command), and its exit is reported, not taken as the end of the run
+    killed = {f.target for f in prep.faults if f.kind == "kill" and f.target in NODES}
     stop = threading.Event()
     stop_reason: list[str] = []
 
@@ -329,14 +349,16 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
         if opts.record:
             graph.start("recorder", [executable("vtvl_recorder"), *ros], stop_order=2)
         if with_nav:
-            graph.start(f"nav_{opts.nav}", [executable(NAV_EXECUTABLES[opts.nav]), *ros], stop_order=1)
+            exe = executable(NAV_EXECUTABLES[opts.nav])
+            graph.start(f"nav_{opts.nav}", [exe, *ros], stop_order=1, essential="nav" not in killed)
         if opts.controller == "open_loop":
             graph.start(opts.controller, [executable("vtvl_open_loop"), *ros], stop_order=1)
         elif feedback:
             exe = f"vtvl_control_{control_registry.family_of(opts.controller)}"
-            graph.start("control", [executable(exe), *ros], stop_order=1)
+            graph.start("control", [executable(exe), *ros], stop_order=1, essential="control" not in killed)
         if with_guid:
-            graph.start("guidance", [executable("vtvl_guidance"), *ros], stop_order=1)
+            exe = executable("vtvl_guidance")
+            graph.start("guidance", [exe, *ros], stop_order=1, essential="guidance" not in killed)
         sim = graph.start("sim", [executable("vtvl_sim"), *ros], expected_exit=True, on_line=bar.feed)
         sim_rc = graph.wait(sim, opts.wall_timeout_s, stop)
     finally:
@@ -362,6 +384,12 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
             "domain_id": graph.env["ROS_DOMAIN_ID"],
         }
     )
+    node_faults = [f.text for f in prep.faults if f.target in NODES]
+    if node_faults:  # the sim injects the others and lists them in injected_faults; these the nodes act on
+        summary["node_faults"] = node_faults
+        summary["killed_nodes"] = {
+            p.name: p.popen.returncode for p in graph.procs if not p.essential and p.popen.returncode is not None
+        }
     if summary.get("sim_time_s"):  # the sim's own figure covers its loop; this one includes process start-up
         summary["real_time_factor_incl_startup"] = summary["sim_time_s"] / wall
     if stop.is_set():

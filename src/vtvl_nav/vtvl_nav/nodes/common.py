@@ -4,7 +4,9 @@ Message-driven lockstep participant: it collects the sensor samples of each tick
 ``Navigator.step`` on a complete tick and publishes /nav/odom, /nav/imu_bias and /nav/status stamped on
 the tick. A tick whose samples do not all arrive within ``lockstep.sample_timeout_s`` (wall clock) is
 processed with what did arrive (the Navigator then reports 'degraded'); that timer is the only wall-clock
-element and never fires in a healthy run.
+element and never fires in a healthy run. /nav/status carries, beside the counters, ``tick_imu_samples``: how
+many IMU samples the tick was computed from (guidance waits for those, not for ones that will not come).
+Injected faults: ``nav:nan|kill|stall`` (:mod:`vtvl_common.ros.node_faults`).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistWithCovarianceStamped
 from rclpy.clock import Clock as RosClock
@@ -22,6 +25,7 @@ from sensor_msgs.msg import FluidPressure, Imu, NavSatFix, Range
 
 from vtvl_common.lockstep import ExactSync
 from vtvl_common.ros import conversions as cv
+from vtvl_common.ros.node_faults import NodeFaultHook
 from vtvl_common.ros.params import declare_schema, read_schema
 from vtvl_common.ros.qos import LOCKSTEP_QOS
 from vtvl_common.ros.spin import spin_node
@@ -43,6 +47,7 @@ class NavNode(Node):
         declare_schema(self, NavConfig)
         self.cfg: NavConfig = read_schema(self, NavConfig)
         self.filter_name = filter_name
+        self.faults = NodeFaultHook(self, "nav")
         warm_up(make_core, self.cfg)  # compile the kernels now, before we join the lockstep graph
         self.nav = Navigator(self.cfg, make_core(self.cfg))
         self.ticks = TickAssembler(self.cfg)
@@ -100,7 +105,7 @@ class NavNode(Node):
     # -- processing -----------------------------------------------------------------------------------
     def flush(self) -> None:
         for tick in self.ticks.ready():
-            self.publish(self.nav.step(tick))
+            self.publish(self.nav.step(tick), len(tick.imu))
         self._arm_watchdog()
 
     def _arm_watchdog(self) -> None:
@@ -122,16 +127,22 @@ class NavNode(Node):
         )
         tick = self.ticks.force()  # a sensor that sent nothing this tick is then not awaited until it is back
         if tick is not None:
-            self.publish(self.nav.step(tick))
+            self.publish(self.nav.step(tick), len(tick.imu))
         self.flush()
 
-    def publish(self, s) -> None:
+    def publish(self, s, n_imu: int) -> None:
         t_ns = cv.ns_from_s(s.t_s)
         pose_cov, twist_cov = odom_covariances(s, self.cfg)
-        self.odom_pub.publish(cv.odom_msg(t_ns, s.p_n, s.v_n, s.q_nb, s.omega_b, pose_cov, twist_cov))
         a_cov, g_cov = bias_covariances(s)
-        self.bias_pub.publish(cv.nav_bias_msg(t_ns, s.accel_bias_b, s.gyro_bias_b, a_cov, g_cov))
-        self.status_pub.publish(cv.nav_status_msg(t_ns, self.filter_name, s.mode, s.counters))
+        p, v, q, w, ba, bg = s.p_n, s.v_n, s.q_nb, s.omega_b, s.accel_bias_b, s.gyro_bias_b
+        if self.faults.tick(t_ns):  # injected: NaN in every float of the outputs
+            p, v, q, w, ba, bg, pose_cov, twist_cov, a_cov, g_cov = (
+                np.full(np.shape(x), np.nan) for x in (p, v, q, w, ba, bg, pose_cov, twist_cov, a_cov, g_cov)
+            )
+        self.odom_pub.publish(cv.odom_msg(t_ns, p, v, q, w, pose_cov, twist_cov))
+        self.bias_pub.publish(cv.nav_bias_msg(t_ns, ba, bg, a_cov, g_cov))
+        values = {**s.counters, "tick_imu_samples": n_imu}
+        self.status_pub.publish(cv.nav_status_msg(t_ns, self.filter_name, s.mode, values))
 
 
 def run(name: str, filter_name: str, make_core: Callable[[NavConfig], FilterCore], args=None) -> None:
