@@ -48,13 +48,16 @@ def test_node_faults_in_process_are_caught_where_the_graph_catches_them():
     assert ctl["refused_commands"] == 10  # 0.2 s of 20 ms ticks, each one refused
     dead = M.run_case(M.FaultCase("control:kill@apogee+0.5", "control", "kill", "descent", 0))
     assert dead["completed"] and dead["verdict"] == "crashed" and dead["nan_commands"] == 0
+    assert 0.0 <= dead["detection_s"] < 0.02  # the first tick it does not answer: the tick after apogee + 0.5
 
 
 @pytest.mark.slow
 def test_a_landing_motor_that_does_not_light_is_an_abort_and_a_late_one_is_not():
     """Fired, and no thrust onset ignition_timeout_s after the nominal one: guidance enters ABORT (detected 0.5 s after
     the nominal onset, i.e. the ignition delay + the onset + 0.5 s after the fire command). A motor 0.2 s late lights
-    within the timeout: no abort (guidance flies the burn it measures)."""
+    within the timeout: no abort (guidance flies the burn it measures). One 0.8 s late lights after the timeout: the
+    ABORT is undone when guidance sees the thrust, and the flight is not counted aborted. An actuator fault has its
+    start on the flight's events (the plant records it), so its detection is looked for from there."""
     from vtvl_guidance.config import GuidanceConfig
 
     dud = M.run_case(M.FaultCase("landing_motor:none@0", "landing_motor", "none", "motor", 0))
@@ -63,6 +66,11 @@ def test_a_landing_motor_that_does_not_light_is_an_abort_and_a_late_one_is_not()
     assert timeout < dud["detection_s"] < timeout + 0.4  # + the ignition delay and the onset, on 20 ms ticks
     late = M.run_case(M.FaultCase("landing_motor:late@0", "landing_motor", "late", "motor", 0))
     assert late["completed"] and not late["guidance_aborted"]
+    assert late["fault_start_t_s"] is not None  # the fire command
+    later = M.run_case(M.FaultCase("landing_motor:late=0.8@0", "landing_motor", "late", "motor", 0))
+    assert later["completed"] and later["guidance_aborted"] and later["verdict"] != "aborted"
+    gim = M.run_case(M.FaultCase("gimbal:stuck@apogee+0.5", "gimbal", "stuck", "descent", 0))
+    assert gim["completed"] and gim["fault_start_t_s"] is not None
 
 
 def test_a_stall_is_refused_in_process():

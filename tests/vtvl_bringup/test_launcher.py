@@ -62,6 +62,27 @@ def test_dead_reports_an_essential_process_that_exited(tmp_path):
     g.stop_all(grace_s=0.5)
 
 
+def test_an_allowed_exit_is_not_a_death_and_any_other_exit_of_that_node_is(tmp_path):
+    """A node injected to be killed may die by SIGKILL (the run goes on, the kill is reported); the same node
+    exiting otherwise (a crash before its kill) is a death as any node's."""
+    import signal
+
+    g = Graph(tmp_path, 152)
+    kill9 = "import os, signal; os.kill(os.getpid(), signal.SIGKILL)"
+    killed = g.start("killed", [sys.executable, "-c", kill9], allowed_exits=(-signal.SIGKILL,))
+    sim = g.start("sim", [sys.executable, "-c", "import time; time.sleep(1.5)"], expected_exit=True)
+    assert g.wait(sim, 10.0) == 0  # the kill did not end the wait
+    assert killed.popen.returncode == -signal.SIGKILL and g.dead() == []
+    assert g.exited_allowed() == {"killed": -signal.SIGKILL}
+    g.stop_all(grace_s=0.5)
+    g2 = Graph(tmp_path / "b", 153)
+    g2.start("crashed", [sys.executable, "-c", "raise SystemExit(1)"], allowed_exits=(-signal.SIGKILL,))
+    sim = g2.start("sim", [sys.executable, "-c", "import time; time.sleep(30)"], expected_exit=True)
+    assert g2.wait(sim, 10.0) is None and [d.name for d in g2.dead()] == ["crashed"]
+    assert g2.exited_allowed() == {}
+    g2.stop_all(grace_s=0.5)
+
+
 def test_nodes_die_with_a_launcher_that_is_killed(tmp_path):
     # a launcher process starts a node, then is SIGKILLed: the node must not survive it
     code = (

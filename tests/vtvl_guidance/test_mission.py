@@ -65,6 +65,34 @@ def test_no_burnout_during_the_first_half_second_and_abort_on_a_bad_estimate():
     assert pm.phase == "ABORT"
 
 
+def test_an_abort_guidance_called_for_a_dead_motor_is_undone_when_it_lights_and_an_invalid_estimate_s_is_not():
+    """abort(): the landing motor fired and did not light; resume_burn(): it lit after all (late). The burn phase
+    comes back, and TOUCHDOWN is detected again after it. An ABORT for an invalid estimate is not undone."""
+    up = np.array([0.0, 0.0, 1.0])
+    pm = PhaseMachine(PhaseConfig())
+    pm.step(0.02, [2.0 * G * up] * 4, np.zeros(3), True)
+    pm.fired = True
+    pm.step(0.04, [1.0 * G * up] * 4, np.array([0.0, 0.0, -10.0]), True)
+    assert pm.phase == "LANDING_BURN"
+    pm.abort(0.06)
+    assert pm.phase == "ABORT" and pm.step(0.08, [], np.zeros(3), True) == "ABORT"  # it stays
+    assert pm.resume_burn(0.10) and pm.phase == "LANDING_BURN"
+    assert not pm.resume_burn(0.12)  # nothing to undo
+    pm.t_burnout_s = 0.2
+    pm.step(0.3, [], np.zeros(3), True, feet_height_m=0.1)  # at rest on the ground after burnout
+    assert pm.phase == "TOUCHDOWN"
+    assert [p for _t, p in pm.history][-3:] == ["ABORT", "LANDING_BURN", "TOUCHDOWN"]
+    bad = PhaseMachine(PhaseConfig())
+    bad.step(0.02, [2.0 * G * up] * 4, np.zeros(3), True)
+    bad.fired = True
+    bad.abort(0.04)
+    t = 0.04
+    while t < 0.7:
+        t += 0.02
+        bad.step(t, [], np.zeros(3), False)  # then the estimate goes invalid: that ABORT stays
+    assert bad.phase == "ABORT" and not bad.resume_burn(0.72) and bad.phase == "ABORT"
+
+
 @pytest.mark.parametrize("scale", [0.95, 1.0, 1.04])
 def test_thrust_estimator_recovers_the_motor_scale_and_the_ignition(scale):
     """Synthetic accelerometer of an upright burn in vacuum: f_z = s T(t - t_ig) / m(t); the estimate recovers s to

@@ -297,3 +297,21 @@ def test_gimbal_rate_limits_the_slew_and_nothing_else():
         assert far.sum() > 10
         toward = np.sign(np.diff(lim))[far] == np.sign(n[1:] - lim[:-1])[far]
         assert toward.mean() > 0.9
+
+
+def test_actuator_and_motor_faults_are_recorded_where_they_start_and_end():
+    """The plant's faults are events as the sensors' are (``fault_start`` / ``fault_end``, in the summary's
+    ``injected_faults`` and on /vehicle/events): an actuator fault at its window's edges, a motor fault at the fire
+    command (a property of the motor: it shows from there), nothing for a run without faults."""
+    res = _act_flight(["wheel:dead@3.0+0.5", "gimbal:offset=0.01@ascent_ignition+0.2"], moment=(0.0, 0.0, 0.004))
+    inj = [(e["name"], e["values"]["fault"], e["t_s"]) for e in res.summary["injected_faults"]]
+    t_ign = next(e["t_s"] for e in res.summary["events"] if e["name"] == "ascent_ignition")
+    assert ("fault_start", "wheel:dead@3.0+0.5", pytest.approx(3.0)) in inj
+    assert ("fault_end", "wheel:dead@3.0+0.5", pytest.approx(3.5)) in inj
+    assert ("fault_start", "gimbal:offset=0.01@ascent_ignition+0.2", pytest.approx(t_ign + 0.2)) in inj
+    assert len(inj) == 3  # the offset lasts to the end of the flight: no end
+    assert _act_flight([]).summary["injected_faults"] == []
+    _, ev = _motor_flight(["landing_motor:late=0.25@0"], fire_at=3.0)
+    res, _ = _motor_flight(["landing_motor:weak@0"], fire_at=3.0)
+    starts = [e for e in res.summary["injected_faults"] if e["name"] == "fault_start"]
+    assert len(starts) == 1 and starts[0]["t_s"] == pytest.approx(ev["landing_fire_command"]["values"]["fire_t_s"])

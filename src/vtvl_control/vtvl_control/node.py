@@ -7,7 +7,8 @@ runs :meth:`vtvl_control.loop.ControlLoop.step` and publishes ``/control/cmd`` a
 stamped on the tick. Without a guidance node the setpoint is the loop's default (upright, at rest).
 
 Setpoint loss (the guidance node died or stalls): once a tick's other inputs have waited ``setpoint_timeout_s``
-(wall clock, never in a healthy run) for its setpoint, the node stops awaiting the setpoint until one arrives again
+(wall clock, never in a healthy run; until the first setpoint has come, ``first_setpoint_timeout_s``: the start-up
+grace the sim gives tick 0) for its setpoint, the node stops awaiting the setpoint until one arrives again
 and flies the loop's loss behaviour (upright, the last landing ignition time known: ``ControlLoop.step`` with no
 setpoint) — the lockstep's answer to PX4's offboard-loss failsafe. Injected faults: ``control:nan|kill|stall``
 (:mod:`vtvl_common.ros.node_faults`).
@@ -52,6 +53,8 @@ class ControlNode(Node):
         self.use_setpoint = bool(self.declare_parameter("use_setpoint", False).value)
         self.use_status = bool(self.declare_parameter("use_nav_status", False).value)
         self.setpoint_timeout_s = float(self.declare_parameter("setpoint_timeout_s", 1.5).value)
+        self.first_setpoint_timeout_s = float(self.declare_parameter("first_setpoint_timeout_s", 7.5).value)
+        self._setpoint_seen = False  # a setpoint has arrived (the start-up grace is over)
         self.faults = NodeFaultHook(self, "control")
         self.cfg: ControlConfig = read_schema(self, ControlConfig)
         vehicle: VehicleConfig = read_schema(self, VehicleConfig, prefix="vehicle.")
@@ -94,15 +97,20 @@ class ControlNode(Node):
             return
         if self._sp_wait is None or self._sp_wait[0] != t_ns:
             self._sp_wait = (t_ns, time.monotonic())
-        elif time.monotonic() - self._sp_wait[1] >= self.setpoint_timeout_s:
+        elif time.monotonic() - self._sp_wait[1] >= (
+            timeout := self.setpoint_timeout_s
+            if self._setpoint_seen
+            else max(self.setpoint_timeout_s, self.first_setpoint_timeout_s)
+        ):
             self.get_logger().warning(
-                f"no /guidance/setpoint stamped {t_ns * 1e-9:.3f} s within {self.setpoint_timeout_s} s: "
+                f"no /guidance/setpoint stamped {t_ns * 1e-9:.3f} s within {timeout} s: "
                 "flying without setpoint (upright) until one arrives"
             )
             self._sp_wait = None
             self.sync.give_up("setpoint")
 
     def _add(self, part: str, msg) -> None:
+        self._setpoint_seen = self._setpoint_seen or part == "setpoint"
         self.sync.add(part, cv.stamp_ns(msg.header.stamp), msg)
 
     def on_tick(self, t_ns: int, parts: dict) -> None:

@@ -512,6 +512,8 @@ class Guidance:
             if late > self.cfg.phases.ignition_timeout_s:
                 info["landing_motor_failed"] = 1.0
                 self.phases.abort(t)
+        elif self.fired and th.detected and self.phases.resume_burn(t):
+            info["landing_motor_late"] = 1.0  # it lit after the timeout: the burn goes on (replanned on what it gives)
         phase = self.phases.step(t, [f for _t, f in imu], np.asarray(nav.v_n, float), valid, feet)
         fire, offset = False, 0.0
         u, u_dot = _UP.copy(), None

@@ -2,7 +2,8 @@
 
 ``PAD -> ASCENT -> COAST -> DESCENT -> LANDING_BURN -> TOUCHDOWN``, and ``ABORT`` from any airborne phase when the
 estimate is invalid or degraded for ``phases.abort_invalid_s`` (or when guidance says a landing is no longer
-possible: :meth:`PhaseMachine.abort`, the landing motor fired and not lit):
+possible: :meth:`PhaseMachine.abort`, the landing motor fired and not lit — undone by :meth:`PhaseMachine.resume_burn`
+if it lights after all, a motor later than the timeout):
 
 * ASCENT: the specific force exceeds ``liftoff_accel_g`` for ``samples`` IMU samples (the ascent motor lifts it).
 * COAST: after ``min_ascent_s`` of ascent, the specific force stays below ``burnout_accel_g`` (thrust gone; drag
@@ -53,6 +54,7 @@ class PhaseMachine:
         self._invalid_since: float | None = None
         self.fired = False
         self.t_burnout_s = math.inf
+        self._called_abort = False  # the ABORT is guidance's call (abort()), not an invalid estimate's
 
     def _go(self, t: float, phase: str) -> None:
         if phase != self.phase:
@@ -62,8 +64,18 @@ class PhaseMachine:
 
     def abort(self, t_s: float) -> None:
         """ABORT now (guidance knows a landing is no longer possible); it stays."""
-        if self.phase not in ("PAD", "TOUCHDOWN"):
+        if self.phase not in ("PAD", "TOUCHDOWN", "ABORT"):
             self._go(t_s, "ABORT")
+            self._called_abort = True
+
+    def resume_burn(self, t_s: float) -> bool:
+        """Back to LANDING_BURN from an ABORT guidance called (the motor it declared failed has lit: a late one);
+        an ABORT for an invalid estimate stays. Returns whether the phase changed."""
+        if self.phase == "ABORT" and self._called_abort and self.fired:
+            self._called_abort = False
+            self._go(t_s, "LANDING_BURN")
+            return True
+        return False
 
     def step(
         self, t_s: float, accel_samples: list[np.ndarray], v_n: np.ndarray, valid: bool, feet_height_m: float = 0.0
@@ -80,6 +92,7 @@ class PhaseMachine:
                 self._invalid_since = t_s
             if t_s - self._invalid_since >= c.abort_invalid_s - 1e-9:
                 self._go(t_s, "ABORT")
+                self._called_abort = False
         else:
             self._invalid_since = None
         if self.phase == "ABORT":

@@ -130,7 +130,8 @@ class SimNode(Node):
         )
         self._publish("encoder", cv.encoder_msg(t_ns, act.wheel_speed_rad_s))
         for ev in out.events:  # the summary takes the plant's events from the tick output (summary.update)
-            self._event(cv.ns_from_s(ev.t_s), ev.name, ev.message, ev.values, summarize=False)
+            level = 1 if ev.name in ("fault_start", "fault_end") else 0  # an injected fault, as the sensors'
+            self._event(cv.ns_from_s(ev.t_s), ev.name, ev.message, ev.values, level, summarize=False)
 
     def _event(self, t_ns: int, name: str, message: str, values: dict, level: int = 0, summarize: bool = True) -> None:
         self._publish("events", cv.event_msg(t_ns, name, message, values, level))

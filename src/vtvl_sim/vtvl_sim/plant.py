@@ -73,7 +73,8 @@ class Event:
     name : str
         One of ``liftoff, ascent_ignition, ascent_burnout, landing_fire_command, landing_ignition,
         landing_burnout, apogee, touchdown (first contact), relift, airframe_strike, flight_end,
-        disturbance_start, disturbance_end`` (:mod:`vtvl_common.verdict`).
+        disturbance_start, disturbance_end`` (:mod:`vtvl_common.verdict`), and ``fault_start`` / ``fault_end`` of
+        an injected actuator or landing-motor fault (values ``t_s``, ``fault``, ``what``, as the sensor faults').
     message : str
         Human-readable summary.
     values : dict[str, float]
@@ -84,6 +85,16 @@ class Event:
     name: str
     message: str
     values: dict[str, float | str] = field(default_factory=dict)
+
+
+def _fault_event(t_s: float, fault: str, what: str) -> Event:
+    """``fault_start`` / ``fault_end`` of an injected fault the plant acts on (the sensor injector's record form)."""
+    return Event(
+        float(t_s),
+        f"fault_{what}",
+        f"injected fault {fault}: {what}",
+        {"t_s": float(t_s), "fault": fault, "what": what},
+    )
 
 
 class GnssSample(NamedTuple):
@@ -248,6 +259,8 @@ class Plant:
                 self._landing_dud = True
         self.landing = landing
         self._act_faults = [f for f in faults or () if f.target in ("gimbal", "wheel")]
+        self._motor_faults = [f for f in faults or () if f.target == "landing_motor" and landing is not None]
+        self._act_on: dict[int, bool] = {}  # actuator fault index -> active at the last tick (its start/end events)
         self._event_t: dict[str, float] = {}  # first time of each event (actuator faults may start at one)
         self._stuck: tuple[int, float, float] | None = None  # (first command index held, u_x, u_y)
         self._rate_angle: np.ndarray | None = None  # gimbal:rate — the last command's angles (rad), under thrust
@@ -444,19 +457,21 @@ class Plant:
             t1 = max(max_t, t0 + _TIME_EPS)
         u = np.asarray(cmd_moment_b, dtype=np.float64)
         self._cmds.append((float(u[0]), float(u[1]), float(u[2])))
-        if self._act_faults:
-            self._actuator_faults(t0)
         events: list[Event] = []
+        if self._act_faults:
+            events += self._actuator_faults(t0)
 
         if fire_landing and not self._landing_latched:
             self._landing_latched = True
+            off = float(fire_offset_s) if math.isfinite(fire_offset_s) else 0.0
+            t_fire = t0 + min(max(off, 0.0), self.tick_s * (1.0 - 1e-9))
+            for f in self._motor_faults:  # a property of the motor: it shows from the fire command on
+                events.append(_fault_event(t_fire, f.text, "start"))
             if self.landing is not None and self._landing_dud:
                 events.append(
                     Event(t0, "landing_fire_command", "landing motor fired: no ignition (injected fault)", {})
                 )
             elif self.landing is not None:
-                off = float(fire_offset_s) if math.isfinite(fire_offset_s) else 0.0
-                t_fire = t0 + min(max(off, 0.0), self.tick_s * (1.0 - 1e-9))
                 t_ig = t_fire + self.cfg.landing_motor.ignition_delay_s + self._landing_late_s
                 self._P[dyn.P_T_IGN_L] = t_ig
                 self._t_landing_burnout = t_ig + self.landing.burn_time_s
@@ -658,12 +673,19 @@ class Plant:
         )
 
     # ------------------------------------------------------------------ helpers
-    def _actuator_faults(self, t0: float) -> None:
-        """The injected actuator faults active at the tick start ``t0`` (class docstring)."""
+    def _actuator_faults(self, t0: float) -> list[Event]:
+        """The injected actuator faults active at the tick start ``t0`` (class docstring); returns the
+        ``fault_start`` / ``fault_end`` events of those that began or ended since the last tick."""
         mis = list(self.cfg.gimbal.misalignment_rad)
         torque = self.cfg.wheel.max_torque_nm
-        for f in self._act_faults:
-            if not f.active(t0 + 1e-9, self._event_t):
+        events: list[Event] = []
+        for i, f in enumerate(self._act_faults):
+            on = f.active(t0 + 1e-9, self._event_t)
+            if on != self._act_on.get(i, False):
+                self._act_on[i] = on
+                ts = f.start_time(self._event_t)
+                events.append(_fault_event(ts if on else ts + f.duration_s, f.text, "start" if on else "end"))
+            if not on:
                 continue
             if f.target == "gimbal" and f.kind == "offset":
                 mis = [mis[0] + f.size, mis[1] + f.size]
@@ -682,6 +704,7 @@ class Plant:
                     self._cmds[j] = (ux, uy, self._cmds[j][2])
         self._P[dyn.P_MIS_X], self._P[dyn.P_MIS_Y] = mis
         self._P[dyn.P_WHEEL_MAX_TORQUE] = torque
+        return events
 
     def _rate_limit(self, rate_rad_s: float) -> None:
         """``gimbal:rate``: the newest command's deflection angles moved at most ``rate × tick`` from the last one's

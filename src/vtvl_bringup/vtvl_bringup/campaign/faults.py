@@ -5,13 +5,14 @@ Each case is the default mission (trajectory guidance, ``lqr_d_td`` on the RIEKF
 ``run_sil.py``) with one fault (:mod:`vtvl_common.faults`) injected at the start of a phase (:data:`PHASES`); a
 landing-motor fault is a property of the motor and has one case (phase ``motor``). A case records the verdict
 (the flight summary's words: landed / hard / tipped / relifted / crashed / timeout, or ``aborted`` when guidance
-entered ABORT), whether it completed, how many ticks an actuator's state was not finite (``nan_commands``: a NaN
-that reached an actuator; every non-finite command is refused at the plant's input, as the sim node refuses it, and
-counted as ``refused_commands``), and the detection latency: the first tick after the fault's start at which the
-navigation's counters for that sensor (:data:`DETECTORS`) move, the control loop's input checks (:data:`NODE_DETECTORS`)
-fire, or the guidance leaves its nominal phases. Node faults (``nav``/``guidance``/``control``: ``nan`` for a
-moment, ``kill``) fly in process too (:class:`~vtvl_bringup.campaign.runner.ClosedLoop` acts as the nodes do); a
-``stall`` is a wall-clock fault and flies through the graph only (:func:`graph_cases`).
+ended the flight in ABORT), whether it completed, how many ticks an actuator's state was not finite
+(``nan_commands``: a NaN that reached an actuator; every non-finite command is refused at the plant's input, as the
+sim node refuses it, and counted as ``refused_commands``), and the detection latency: the first tick after the
+fault's start at which the navigation's counters for that sensor (:data:`DETECTORS`) move, the control loop's input
+checks (:data:`NODE_DETECTORS`) fire, or the guidance leaves its nominal phases; for a killed node, the first tick it
+does not answer. Node faults (``nav``/``guidance``/``control``: ``nan`` for a moment, ``kill``) fly in process too
+(:class:`~vtvl_bringup.campaign.runner.ClosedLoop` acts as the nodes do); a ``stall`` is a wall-clock fault and
+flies through the graph only (:func:`graph_cases`).
 """
 
 from __future__ import annotations
@@ -162,9 +163,11 @@ def run_case(case: FaultCase) -> dict[str, Any]:
     s = r.summary
     phases = {g.phase for g in cl.guidance_outputs}
     verdict = s.get("landing") or s.get("end_reason")
+    # aborted: guidance ended the flight in ABORT (one it left again — a late motor that lit — is not)
+    stayed = bool(cl.guidance_outputs) and cl.guidance_outputs[-1].phase == "ABORT"
     res.update(
         completed=True,
-        verdict="aborted" if "ABORT" in phases and verdict != "landed" else verdict,
+        verdict="aborted" if stayed and verdict != "landed" else verdict,
         guidance_aborted="ABORT" in phases,
         touchdown_speed_m_s=s.get("touchdown_speed_m_s"),
         nan_commands=len(bad_actuator),
@@ -175,16 +178,15 @@ def run_case(case: FaultCase) -> dict[str, Any]:
     )
     if cl.nav_states:  # the navigation's final counters (what it saw), nonzero ones only
         res["nav_counters"] = {k: v for k, v in cl.nav_states[-1].counters.items() if v}
-    t0 = _fault_start(s)
+    t0 = _fault_start(s)  # the injection's fault_start (sensors, actuators; the landing motor's at the fire command)
     if case.target in NODES:  # the node acts on its own fault: its start is the spec's, on the flight's events
         t0 = next(iter(cl.node_faults[case.target].specs)).start_time(_event_times(s))
-    elif case.target == "landing_motor":  # a property of the motor: it shows from the fire command on
-        t0 = _event_times(s).get("landing_fire_command")
     res["fault_start_t_s"] = t0
     det = None
     if t0 is not None and case.target in NODES:
-        if case.kind == "kill":  # the sim misses the node's answer at the first tick it is gone
-            det = 0.0
+        if case.kind == "kill":  # the first tick the node did not answer (the graph's sim times out on it there)
+            missed = cl.first_missed_s.get(case.target)
+            det = missed - t0 if missed is not None else None
         else:
             before: dict = {}
             for c in cl.commands:
@@ -261,7 +263,8 @@ def run_graph_case(case: FaultCase, run_dir) -> dict[str, Any]:
     missing: dict[str, tuple[int, int]] = {}
     res["nan_commands"] = 0
     if s.get("bag"):
-        if res["verdict"] != "landed" and any(ph == "ABORT" for _a, _b, ph in bagmod.phase_spans(s["bag"])):
+        spans = bagmod.phase_spans(s["bag"])
+        if res["verdict"] != "landed" and spans and spans[-1][2] == "ABORT":  # ended in ABORT, as in process
             res["verdict"] = "aborted"
         res["nan_commands"] = nonfinite_actuator_ticks(s["bag"])
         counts = bagmod.message_counts(s["bag"])

@@ -225,6 +225,8 @@ class ClosedLoop:
         if stalls:
             raise ValueError(f"{stalls}: a stall is a wall-clock fault; fly it through the graph (run_sil.py --fault)")
         self.node_faults = {n: NodeFaults([f for f in specs if f.target == n], n) for n in NODES}
+        #: node -> stamp of the first tick it did not answer (killed): where the graph's sim records its timeout
+        self.first_missed_s: dict[str, float] = {}
         self.nav_cfg = nav_cfg if nav_cfg is not None else nav_config(vehicle)
         self.navigator = None if nav == "truth" else Navigator(self.nav_cfg, make_core(nav, self.nav_cfg))
         self.ticks = None if nav == "truth" else NodeTicks(self.nav_cfg, vehicle)
@@ -257,6 +259,9 @@ class ClosedLoop:
         for ev in out.events:
             for f in nf.values():
                 f.on_event(ev.name, ev.t_s)
+        for name, f in nf.items():
+            if f.killed(t_s):
+                self.first_missed_s.setdefault(name, t_s)
         if self.navigator is None:
             tr = out.truth
             p, v, q, w = as_sent(tr.p_n, tr.v_n, tr.q_nb, tr.omega_b)

@@ -94,6 +94,8 @@ class NodeProcess:
     essential: bool = True  # its death ends the run
     expected_exit: bool = False  # it is expected to exit by itself (the sim)
     stop_order: int = 0
+    #: exit codes that are not a death (an injected kill: -SIGKILL); any other exit of an essential node is one
+    allowed_exits: tuple[int, ...] = ()
     lines: list[str] = field(default_factory=list)
 
     @property
@@ -128,8 +130,10 @@ class Graph:
         expected_exit: bool = False,
         stop_order: int = 0,
         on_line: Callable[[str], None] | None = None,
+        allowed_exits: tuple[int, ...] = (),
     ) -> NodeProcess:
-        """Start ``argv`` in its own session; stdout+stderr go to its log (and to ``on_line``)."""
+        """Start ``argv`` in its own session; stdout+stderr go to its log (and to ``on_line``). An exit with one of
+        ``allowed_exits`` (e.g. ``-SIGKILL`` for a node injected to be killed) is not a death of the run."""
         log_path = self.log_dir / f"{name}.log"
         popen = subprocess.Popen(
             argv,
@@ -142,7 +146,7 @@ class Graph:
             text=True,
             bufsize=1,
         )
-        proc = NodeProcess(name, popen, log_path, essential, expected_exit, stop_order)
+        proc = NodeProcess(name, popen, log_path, essential, expected_exit, stop_order, allowed_exits=allowed_exits)
         self.procs.append(proc)
         threading.Thread(target=self._pump, args=(proc, on_line), daemon=True).start()
         return proc
@@ -161,8 +165,17 @@ class Graph:
                     on_line(line)
 
     def dead(self) -> list[NodeProcess]:
-        """Essential processes that exited although they were not expected to."""
-        return [p for p in self.procs if p.essential and not p.expected_exit and p.popen.poll() is not None]
+        """Essential processes that exited although they were not expected to (an allowed exit code aside)."""
+        out = []
+        for p in self.procs:
+            rc = p.popen.poll()
+            if p.essential and not p.expected_exit and rc is not None and rc not in p.allowed_exits:
+                out.append(p)
+        return out
+
+    def exited_allowed(self) -> dict[str, int]:
+        """Processes that have exited with one of their allowed codes (an injected kill that happened)."""
+        return {p.name: rc for p in self.procs if (rc := p.popen.poll()) is not None and rc in p.allowed_exits}
 
     def wait(
         self, proc: NodeProcess, timeout_s: float, stop: threading.Event | None = None, poll_s: float = 0.05

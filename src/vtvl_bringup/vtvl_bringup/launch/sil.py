@@ -222,6 +222,8 @@ def prepare(opts: SilOptions) -> Prepared:
         # the control gives a silent guidance up before the sim gives the control up (a slow solve under load is
         # not a loss: the guidance node would have to take 1.5 s over one tick)
         ctrl_flat["setpoint_timeout_s"] = 0.75 * opts.lockstep_timeout_s
+        # before the first setpoint the sim's start-up grace holds for the control's watchdog as for the sim
+        ctrl_flat["first_setpoint_timeout_s"] = 0.75 * max(run.first_tick_timeout_s, opts.lockstep_timeout_s)
     guid_flat: dict[str, Any] = {}
     if opts.guidance != "none":
         from vtvl_guidance.config import GuidanceConfig
@@ -229,6 +231,7 @@ def prepare(opts: SilOptions) -> Prepared:
         gcfg = from_flat(GuidanceConfig, {"scheme": opts.guidance, **opts.guidance_overrides}, source="--guidance-set")
         guid_flat = {**flatten(gcfg), **{f"vehicle.{k}": v for k, v in flatten(vehicle).items()}}
         guid_flat["use_nav_status"] = opts.nav in FILTER_NAVS
+        guid_flat["sample_timeout_s"] = 0.5 * opts.lockstep_timeout_s  # as the nav's: before the sim gives it up
         guid_flat["faults"] = node_faults_param(specs, "guidance")
     params = {
         "vtvl_sim": flatten(plant_vehicle),
@@ -324,9 +327,14 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     params_file = run_dir / "params.yaml"
     params_file.write_text(params_yaml(nodes))
 
-    # a node injected to be killed is expected to die: the run goes on without it (the sim times out on what it no
-    # longer sends and applies the safe command), and its exit is reported, not taken as the end of the run
+    # a node injected to be killed is expected to die by SIGKILL: the run goes on without it (the sim times out on
+    # what it no longer sends and applies the safe command), and its exit is reported, not taken as the end of the
+    # run; any other exit of it (a crash before the kill, a clean exit) is a death as for every node
     killed = {f.target for f in prep.faults if f.kind == "kill" and f.target in NODES}
+
+    def kill_ok(node: str) -> tuple[int, ...]:
+        return (-signal.SIGKILL,) if node in killed else ()
+
     stop = threading.Event()
     stop_reason: list[str] = []
 
@@ -350,19 +358,20 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
             graph.start("recorder", [executable("vtvl_recorder"), *ros], stop_order=2)
         if with_nav:
             exe = executable(NAV_EXECUTABLES[opts.nav])
-            graph.start(f"nav_{opts.nav}", [exe, *ros], stop_order=1, essential="nav" not in killed)
+            graph.start(f"nav_{opts.nav}", [exe, *ros], stop_order=1, allowed_exits=kill_ok("nav"))
         if opts.controller == "open_loop":
             graph.start(opts.controller, [executable("vtvl_open_loop"), *ros], stop_order=1)
         elif feedback:
             exe = f"vtvl_control_{control_registry.family_of(opts.controller)}"
-            graph.start("control", [executable(exe), *ros], stop_order=1, essential="control" not in killed)
+            graph.start("control", [executable(exe), *ros], stop_order=1, allowed_exits=kill_ok("control"))
         if with_guid:
             exe = executable("vtvl_guidance")
-            graph.start("guidance", [exe, *ros], stop_order=1, essential="guidance" not in killed)
+            graph.start("guidance", [exe, *ros], stop_order=1, allowed_exits=kill_ok("guidance"))
         sim = graph.start("sim", [executable("vtvl_sim"), *ros], expected_exit=True, on_line=bar.feed)
         sim_rc = graph.wait(sim, opts.wall_timeout_s, stop)
     finally:
         died_early = [(p.name, p.popen.returncode) for p in graph.dead()]  # before stop_all ends the rest
+        killed_codes = graph.exited_allowed()  # the injected kills that happened (before stop_all's signals)
         bar.close()
         codes = graph.stop_all()
         lease.close()
@@ -387,9 +396,7 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     node_faults = [f.text for f in prep.faults if f.target in NODES]
     if node_faults:  # the sim injects the others and lists them in injected_faults; these the nodes act on
         summary["node_faults"] = node_faults
-        summary["killed_nodes"] = {
-            p.name: p.popen.returncode for p in graph.procs if not p.essential and p.popen.returncode is not None
-        }
+        summary["killed_nodes"] = killed_codes
     if summary.get("sim_time_s"):  # the sim's own figure covers its loop; this one includes process start-up
         summary["real_time_factor_incl_startup"] = summary["sim_time_s"] / wall
     if stop.is_set():
