@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from vtvl_bringup.campaign.runner import run_in_process
 from vtvl_bringup.launch import sil
@@ -78,6 +79,14 @@ def _in_process(seed, faults, **over):
     return cl, run_in_process(prep.vehicle, seed, cl, paths.config_dir(), faults=faults)
 
 
+def _detections(summary, cl):
+    """The graph's /gnc/events (the summary's detections) and the in-process runner's, as comparable rows."""
+    graph = [(d["source"], d["name"], round(d["t_s"], 6), d.get("count"), d.get("from")) for d in summary["detections"]]
+    ref = [(d.source, d.name, round(d.t_s, 6), d.values.get("count"), d.values.get("from")) for d in cl.detections]
+    ref = [(a, b, t, None if c is None else str(c), f) for a, b, t, c, f in ref]
+    return sorted(graph, key=str), sorted(ref, key=str)
+
+
 def _mission(tmp_path, faults, **over):
     opts = sil.SilOptions(
         seed=0, controller="lqr_d_td", nav="riekf", guidance="trajectory", faults=faults, run_dir=tmp_path,
@@ -106,6 +115,14 @@ def test_nodes_publishing_nan_in_the_graph_equal_the_in_process_run(tmp_path):
     np.testing.assert_array_equal(truth["p_n"], res.p_n)
     np.testing.assert_array_equal(truth["q_nb"], res.q_nb)
     assert sum(c.status == "nav_invalid" for c in cl.commands) == 15
+    # the control node's detections: its estimate went bad at the fault's first tick and recovered 0.3 s later
+    graph, ref = _detections(s, cl)
+    assert graph == ref
+    t_apogee = next(e["t_s"] for e in s["events"] if e["name"] == "apogee")
+    bad = [d for d in s["detections"] if d["source"] == "control" and d["name"] == "nav_invalid"]
+    assert len(bad) == 1 and bad[0]["t_s"] == pytest.approx(t_apogee + 0.5, abs=0.021) and bad[0]["level"] == 2
+    back = [d for d in s["detections"] if d["source"] == "control" and d["name"] == "recovered"]
+    assert [float(d["lasted_s"]) for d in back] == [pytest.approx(0.3, abs=1e-6)]
 
 
 def test_a_killed_guidance_node_leaves_the_run_to_finish_without_it(tmp_path):
@@ -141,6 +158,11 @@ def test_a_dead_imu_takes_the_graph_s_guidance_to_abort_as_in_process(tmp_path):
     cl, res = _in_process(0, faults)
     assert any(g.phase == "ABORT" for g in cl.guidance_outputs)
     np.testing.assert_array_equal(bagmod.odometry_arrays(s["bag"])["p_n"], res.p_n)
+    # recorded with the time each was seen: the navigation degraded, then guidance's ABORT abort_invalid_s later
+    graph, ref = _detections(s, cl)
+    assert graph == ref
+    first = {(d["source"], d["name"]): d["t_s"] for d in reversed(s["detections"])}
+    assert first[("nav", "degraded")] < first[("guidance", "ABORT")] <= first[("nav", "degraded")] + 0.6
 
 
 def test_a_stalled_control_node_is_a_timeout_then_a_recovery(tmp_path):

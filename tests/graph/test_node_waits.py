@@ -133,8 +133,9 @@ def test_guidance_node_goes_on_without_imu_samples_that_were_lost(tmp_path):
         t_sent = time.monotonic()
         _spin_until(ex, lambda: time.monotonic() - t_sent > 1.0, 5, "a second")
         assert 2 * tick_ns not in answered  # held: the samples may still come (1 s of the 2 s timeout)
-        _spin_until(ex, lambda: 2 * tick_ns in answered, 30, "tick 2 after its sample timeout")
-        assert float(answered[2 * tick_ns]["imu_samples_missing"]) == 2.0 and 2 * tick_ns in setpoints
+        # (the status and the setpoint are two topics: wait for both, a loaded machine delivers them apart)
+        _spin_until(ex, lambda: 2 * tick_ns in answered and 2 * tick_ns in setpoints, 30, "tick 2 after its timeout")
+        assert float(answered[2 * tick_ns]["imu_samples_missing"]) == 2.0
         # tick 3 lacks its first sample, and a sample of tick 4 arrives: the missing one was lost, no timeout needed
         for ts in window(3)[1:]:
             imu(ts)
@@ -188,6 +189,10 @@ def test_control_node_gives_the_first_setpoint_the_start_up_grace(tmp_path):
         _spin_until(ex, lambda: 0 in cmds and 0 in status, 30, "tick 0 after the start-up grace")
         assert status[0] == "no_setpoint"
         setpoint(1)  # a setpoint: flown
+        # topics are not ordered with each other: let the setpoint land first (given up, it is awaited again only
+        # once one has arrived; a tick whose inputs came first would be flown without it)
+        t_sp = time.monotonic()
+        _spin_until(ex, lambda: time.monotonic() - t_sp > 0.5, 5, "0.5 s")
         inputs(1)
         _spin_until(ex, lambda: tick_ns in cmds and tick_ns in status, 10, "tick 1")
         assert status[tick_ns] == "ok"

@@ -33,6 +33,9 @@ def test_one_case_flies_and_is_detected():
     assert r["verdict"] == "landed"  # the navigation drops the frozen barometer (tests/vtvl_nav/test_sensor_faults.py)
     # frozen after ten identical readings at 50 Hz: 9 repeats after the first, 0.18 s
     assert r["detection_s"] == pytest.approx(0.18, abs=0.03)
+    # recorded as the navigation's event, at the same tick: what the graph's /gnc/events carries
+    assert r["first_detection"] == "nav baro_frozen"
+    assert r["first_detection_s"] == pytest.approx(r["detection_s"], abs=1e-9)
 
 
 @pytest.mark.slow
@@ -43,6 +46,9 @@ def test_node_faults_in_process_are_caught_where_the_graph_catches_them():
     nav = M.run_case(M.FaultCase("nav:nan@apogee+0.5+0.5", "nav", "nan", "descent", 0))
     assert nav["completed"] and nav["nan_commands"] == 0 and nav["refused_commands"] == 0
     assert nav["detection_s"] is not None and nav["detection_s"] < 0.05  # the first tick after the start
+    assert nav["first_detection"] == "control nav_invalid"
+    names = [(d["source"], d["name"]) for d in nav["detections"]]
+    assert ("control", "recovered") in names[names.index(("control", "nav_invalid")) :]  # it came back
     ctl = M.run_case(M.FaultCase("control:nan@apogee+0.5+0.2", "control", "nan", "descent", 0))
     assert ctl["completed"] and ctl["nan_commands"] == 0
     assert ctl["refused_commands"] == 10  # 0.2 s of 20 ms ticks, each one refused
@@ -64,11 +70,15 @@ def test_a_landing_motor_that_does_not_light_is_an_abort_and_a_late_one_is_not()
     assert dud["completed"] and dud["guidance_aborted"] and dud["verdict"] == "aborted"
     timeout = GuidanceConfig().phases.ignition_timeout_s
     assert timeout < dud["detection_s"] < timeout + 0.4  # + the ignition delay and the onset, on 20 ms ticks
+    assert dud["first_detection"] == "guidance ABORT" and dud["first_detection_s"] == pytest.approx(dud["detection_s"])
+    assert "landing_motor_failed" in [d["name"] for d in dud["detections"]]
     late = M.run_case(M.FaultCase("landing_motor:late@0", "landing_motor", "late", "motor", 0))
     assert late["completed"] and not late["guidance_aborted"]
     assert late["fault_start_t_s"] is not None  # the fire command
     later = M.run_case(M.FaultCase("landing_motor:late=0.8@0", "landing_motor", "late", "motor", 0))
     assert later["completed"] and later["guidance_aborted"] and later["verdict"] != "aborted"
+    seen = [d["name"] for d in later["detections"] if d["source"] == "guidance"]
+    assert seen[:2] == ["ABORT", "landing_motor_failed"] and "landing_motor_late" in seen
     gim = M.run_case(M.FaultCase("gimbal:stuck@apogee+0.5", "gimbal", "stuck", "descent", 0))
     assert gim["completed"] and gim["fault_start_t_s"] is not None
 
@@ -81,9 +91,11 @@ def test_a_stall_is_refused_in_process():
 def test_table_and_summary():
     rs = [
         {"target": "baro", "kind": "stuck", "phase": "descent", "completed": True, "verdict": "landed",
-         "detection_s": 0.2, "nan_commands": 0},
+         "detection_s": 0.2, "nan_commands": 0, "first_detection": "nav baro_frozen"},
         {"target": "baro", "kind": "stuck", "phase": "descent", "completed": True, "verdict": "crashed",
-         "detection_s": 0.4, "nan_commands": 0},
+         "detection_s": 0.4, "nan_commands": 0, "first_detection": "nav baro_frozen"},
+        {"target": "baro", "kind": "stuck", "phase": "pad", "completed": True, "verdict": "landed",
+         "detection_s": 0.4, "nan_commands": 0, "first_detection": "nav baro_gated"},
         {"target": "gyro", "kind": "off", "phase": "pad", "completed": False, "hung": True},
         {"target": "baro", "kind": "bias", "phase": "pad", "completed": True, "verdict": "landed", "graph": True,
          "bag_incomplete": True},
@@ -91,6 +103,8 @@ def test_table_and_summary():
     t = M.table(rs)
     assert "| baro:stuck |" in t and "1 landed, 1 crashed (det 0.40 s)" in t and "1 hung (undetected)" in t
     assert "| baro:bias (graph) | 1 landed (bag incomplete) |" in t
+    assert t.splitlines()[2].endswith("| nav baro_frozen |")  # the row's most common first detection
+    assert t.splitlines()[3].endswith("|  |")  # none seen
     s = M.summary(rs)
-    assert s == {"cases": 4, "completed": 3, "hung": 1, "nan_commands": 0, "bag_incomplete": 1, "landed": 2}
+    assert s == {"cases": 5, "completed": 4, "hung": 1, "nan_commands": 0, "bag_incomplete": 1, "landed": 3}
     json.dumps(s)

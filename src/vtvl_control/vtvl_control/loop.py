@@ -37,13 +37,21 @@ from collections import Counter
 
 import numpy as np
 
+from vtvl_common.detections import DetectionLog
 from vtvl_common.quaternion import conj, exp_rotvec, log_rotvec, mul, rotate_inv
 
 from .config import LoopConfig
 from .design import VehicleDesign
 from .interface import Command, Context, ControlLaw, NavInput, Setpoint
 
-__all__ = ["ControlLoop", "cascade_attitude", "DEFAULT_SETPOINT"]
+__all__ = ["ControlLoop", "cascade_attitude", "DEFAULT_SETPOINT", "detection_log"]
+
+
+def detection_log() -> DetectionLog:
+    """The control loop's detections (/gnc/events): its inputs gone bad (a NaN or non-unit estimate: the safe
+    command; a malformed or lost setpoint: upright) and the deadline misses its fallback law answered."""
+    return DetectionLog("control", {"nav_invalid": 2, "bad_setpoint": 1, "no_setpoint": 1}, counters=("fallback",))
+
 
 DEFAULT_SETPOINT = Setpoint()
 

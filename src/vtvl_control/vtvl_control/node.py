@@ -39,7 +39,7 @@ from vtvl_common.vehicle.config import VehicleConfig
 from vtvl_control.config import ControlConfig
 from vtvl_control.design import VehicleDesign
 from vtvl_control.interface import NavInput, Setpoint
-from vtvl_control.loop import DEFAULT_SETPOINT
+from vtvl_control.loop import DEFAULT_SETPOINT, detection_log
 from vtvl_control.registry import family_of, make_loop
 
 NAME = "vtvl_control"
@@ -73,6 +73,8 @@ class ControlNode(Node):
         q = LOCKSTEP_QOS
         self.cmd_pub = self.create_publisher(Vector3Stamped, "/control/cmd", q)
         self.status_pub = self.create_publisher(DiagnosticArray, "/control/status", q)
+        self.events_pub = self.create_publisher(DiagnosticArray, "/gnc/events", q)
+        self.detect = detection_log()
         parts = (
             ["nav", "encoder"] + (["setpoint"] if self.use_setpoint else []) + (["status"] if self.use_status else [])
         )
@@ -127,6 +129,8 @@ class ControlNode(Node):
             _t, mode, q_nd, w_d, v_n, a_n, li = cv.setpoint_fields(parts["setpoint"])
             sp = None if mode is None else Setpoint(mode, q_nd, w_d, v_n, a_n, li)
         cmd = self.loop.step(nav, sp)
+        for d in self.detect.step(t_ns * 1e-9, cmd.status, cmd.counters):
+            self.events_pub.publish(cv.detection_msg(d))
         if self.faults.tick(t_ns):  # injected: NaN in every float of the outputs (the sim must refuse it)
             self.cmd_pub.publish(cv.cmd_msg(t_ns, np.full(3, np.nan)))
             self.status_pub.publish(cv.control_status_msg(t_ns, cmd.law, cmd.status, float("nan"), cmd.counters))

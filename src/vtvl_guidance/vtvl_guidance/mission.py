@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from vtvl_common.detections import DetectionLog
 from vtvl_common.quaternion import mul, rotate, rotate_inv, shortest_arc
 
 from .config import GuidanceConfig
@@ -32,7 +33,17 @@ from .model import G, GuidanceModel, TurnAuthority
 from .phases import PhaseMachine
 from .trajectory import AxisFollower, BurnPlan, ConingRealiser, LandingOptimizer, coast, coast_tumble
 
-__all__ = ["NavEstimate", "GuidanceOutput", "ThrustEstimator", "Guidance"]
+__all__ = ["NavEstimate", "GuidanceOutput", "ThrustEstimator", "Guidance", "FAULT_FLAGS", "detection_log"]
+
+#: the status values that say guidance met a fault (present on the ticks it did): the landing motor fired and not
+#: lit after ``phases.ignition_timeout_s``, lit after it after all, a tick run without IMU samples that were lost
+FAULT_FLAGS = ("landing_motor_failed", "landing_motor_late", "imu_samples_missing")
+
+
+def detection_log() -> DetectionLog:
+    """Guidance's detections (/gnc/events): the ABORT phase and each fault flag (:data:`FAULT_FLAGS`)."""
+    return DetectionLog("guidance", {"ABORT": 2}, flags=FAULT_FLAGS)
+
 
 _UP = np.array([0.0, 0.0, 1.0])
 _COST_TRACE = 1e-4  # the share of the raw cost kept past the saturation of the fire decision's outcomes

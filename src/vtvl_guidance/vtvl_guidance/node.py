@@ -37,7 +37,7 @@ from vtvl_common.timing import sample_times
 from vtvl_common.vehicle.config import VehicleConfig
 
 from .config import GuidanceConfig
-from .mission import Guidance, NavEstimate
+from .mission import Guidance, NavEstimate, detection_log
 from .model import GuidanceModel
 
 NAME = "vtvl_guidance"
@@ -60,6 +60,8 @@ class GuidanceNode(Node):
         self.sp_pub = self.create_publisher(MultiDOFJointTrajectory, "/guidance/setpoint", q)
         self.motor_pub = self.create_publisher(JointState, "/guidance/motor", q)
         self.status_pub = self.create_publisher(DiagnosticArray, "/guidance/status", q)
+        self.events_pub = self.create_publisher(DiagnosticArray, "/gnc/events", q)
+        self.detect = detection_log()
         self.imu_rate_hz = float(vehicle.imu.rate_hz)
         self.tick_ns = round(vehicle.integration.tick_s * 1e9)
         self.imu: dict[int, np.ndarray] = {}
@@ -134,6 +136,8 @@ class GuidanceNode(Node):
         out = self.core.step(NavEstimate(t_ns * 1e-9, p, v, q, w, degraded), samples)
         if missing > 0:
             out.info["imu_samples_missing"] = float(missing)
+        for d in self.detect.step(t_ns * 1e-9, out.phase, out.info):
+            self.events_pub.publish(cv.detection_msg(d))
         if self.faults.tick(t_ns):  # injected: NaN in every float of the outputs (the fire flag too: no fire)
             nan3 = np.full(3, np.nan)
             self.sp_pub.publish(cv.setpoint_msg(t_ns, "attitude", np.full(4, np.nan), nan3, nan3, nan3, np.nan))

@@ -55,6 +55,7 @@ from collections import deque
 import numpy as np
 from numba import njit
 
+from vtvl_common.detections import DetectionLog
 from vtvl_common.earth import G0_M_S2, earth_rate_n
 from vtvl_common.quaternion import mul, normalize, rotate_inv, shortest_arc
 from vtvl_common.ranging import BEAM_DOWN_B
@@ -63,7 +64,15 @@ from .config import NavConfig, NavSiteConfig
 from .interface import ERR, FilterCore, NavState, Tick
 from .measurements import baro_dpdz, baro_height, baro_pressure, range_model
 
-__all__ = ["Navigator", "align_stationary", "PAD_HEADING_STD_RAD", "BARO_FORCE_AFTER", "COUNTER_NAMES"]
+__all__ = [
+    "Navigator",
+    "align_stationary",
+    "PAD_HEADING_STD_RAD",
+    "BARO_FORCE_AFTER",
+    "COUNTER_NAMES",
+    "DETECTION_COUNTERS",
+    "detection_log",
+]
 
 PAD_HEADING_STD_RAD = NavSiteConfig().pad_heading_std_rad
 """The default std of the known pad heading, ``site.pad_heading_std_rad`` (yaw is unobservable from the
@@ -125,6 +134,14 @@ COUNTER_NAMES = (
     "gnss_frozen",
     "degraded_ticks",
 )
+#: the counters that say a sensor misbehaves (``range_no_return`` moves in every flight above the rangefinder's
+#: reach, ``degraded_ticks`` is the ``degraded`` mode's own count)
+DETECTION_COUNTERS = tuple(c for c in COUNTER_NAMES if c not in ("range_no_return", "degraded_ticks"))
+
+
+def detection_log() -> DetectionLog:
+    """The navigation's detections (/gnc/events): the ``degraded`` mode, and each sensor counter that moves."""
+    return DetectionLog("nav", {"degraded": 2}, counters=DETECTION_COUNTERS)
 
 
 def align_stationary(

@@ -127,6 +127,21 @@ def _fault_start(summary: dict[str, Any]) -> float | None:
     return None
 
 
+#: detection events kept per case in the results (a flickering sensor's episodes are merged, but a case may still
+#: have many; ``detections_total`` counts them all)
+MAX_DETECTIONS = 20
+
+
+def _detections(res: dict[str, Any], dets: list[dict[str, Any]], t0: float | None) -> None:
+    """The case's detection events (/gnc/events, ``vtvl_common.detections``) and the first one at or after the
+    fault's start: who saw it first, and what (``first_detection``, ``first_detection_s`` after the start)."""
+    res["detections_total"] = len(dets)
+    res["detections"] = dets[:MAX_DETECTIONS]
+    first = next((d for d in dets if t0 is not None and float(d["t_s"]) >= t0 - 1e-9), None)
+    res["first_detection"] = f"{first['source']} {first['name']}" if first else None
+    res["first_detection_s"] = float(first["t_s"]) - t0 if first and t0 is not None else None
+
+
 def run_case(case: FaultCase) -> dict[str, Any]:
     """Fly one case (module docstring); an exception is a result too (``completed`` false, the error kept)."""
     from vtvl_bringup import paths
@@ -182,6 +197,7 @@ def run_case(case: FaultCase) -> dict[str, Any]:
     if case.target in NODES:  # the node acts on its own fault: its start is the spec's, on the flight's events
         t0 = next(iter(cl.node_faults[case.target].specs)).start_time(_event_times(s))
     res["fault_start_t_s"] = t0
+    _detections(res, [d.as_dict() for d in cl.detections], t0)
     det = None
     if t0 is not None and case.target in NODES:
         if case.kind == "kill":  # the first tick the node did not answer (the graph's sim times out on it there)
@@ -269,6 +285,13 @@ def run_graph_case(case: FaultCase, run_dir) -> dict[str, Any]:
         res["nan_commands"] = nonfinite_actuator_ticks(s["bag"])
         counts = bagmod.message_counts(s["bag"])
         missing = {t: (counts.get(t, 0), n) for t, n in s.get("published", {}).items() if counts.get(t, 0) != n}
+    if isinstance(s.get("detections"), list):
+        t0 = _fault_start(s)
+        if case.target in NODES:  # the node acts on its own fault: its start is the spec's, on the flight's events
+            from vtvl_common.faults import parse_fault
+
+            t0 = parse_fault(case.spec).start_time(_event_times(s))
+        _detections(res, s["detections"], t0)
     res["bag_incomplete"] = bool(missing) or not s.get("bag")
     res["bag_missing"] = {t: f"{a} of {b}" for t, (a, b) in missing.items()}
     return res
@@ -302,14 +325,15 @@ def summary(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 def table(results: Sequence[dict[str, Any]]) -> str:
     """Markdown: a row per fault, a column per phase; each cell the verdicts over the seeds and the median
-    detection latency."""
+    detection latency; the last column the detection event (/gnc/events) most often seen first after the fault's
+    start, over the row's cases."""
     cols = [*PHASES, "motor"]
     rows: dict[str, dict[str, list[dict[str, Any]]]] = {}
     for r in results:
         label = f"{r['target']}:{r['kind']}" + (" (graph)" if r.get("graph") else "")
         rows.setdefault(label, {}).setdefault(r["phase"], []).append(r)
     used = [c for c in cols if any(c in v for v in rows.values())]
-    lines = ["| fault | " + " | ".join(used) + " |", "|---|" + "---|" * len(used)]
+    lines = ["| fault | " + " | ".join(used) + " | first detection |", "|---|" + "---|" * (len(used) + 1)]
     for name, by in rows.items():
         cells = []
         for c in used:
@@ -328,5 +352,11 @@ def table(results: Sequence[dict[str, Any]]) -> str:
             else:
                 txt += f" (det {dets[len(dets) // 2]:.2f} s)" if dets else " (undetected)"
             cells.append(txt)
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        firsts: dict[str, int] = {}
+        for rs in by.values():
+            for r in rs:
+                if r.get("first_detection"):
+                    firsts[r["first_detection"]] = firsts.get(r["first_detection"], 0) + 1
+        first = max(firsts, key=lambda k: firsts[k]) if firsts else ""
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {first} |")
     return "\n".join(lines)

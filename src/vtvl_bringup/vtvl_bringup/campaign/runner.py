@@ -214,8 +214,10 @@ class ClosedLoop:
         from vtvl_common.params import from_flat
         from vtvl_control.config import ControlConfig
         from vtvl_control.design import VehicleDesign
+        from vtvl_control.loop import detection_log as control_detection_log
         from vtvl_control.registry import make_loop
         from vtvl_nav.navigator import Navigator
+        from vtvl_nav.navigator import detection_log as nav_detection_log
         from vtvl_nav.registry import make_core
 
         self.vehicle = vehicle
@@ -225,6 +227,9 @@ class ClosedLoop:
         if stalls:
             raise ValueError(f"{stalls}: a stall is a wall-clock fault; fly it through the graph (run_sil.py --fault)")
         self.node_faults = {n: NodeFaults([f for f in specs if f.target == n], n) for n in NODES}
+        #: what the nodes detected, as their /gnc/events (vtvl_common.detections), in the order they saw it
+        self.detections: list = []
+        self._detect = {"nav": nav_detection_log(), "control": control_detection_log()}
         #: node -> stamp of the first tick it did not answer (killed): where the graph's sim records its timeout
         self.first_missed_s: dict[str, float] = {}
         self.nav_cfg = nav_cfg if nav_cfg is not None else nav_config(vehicle)
@@ -244,7 +249,10 @@ class ClosedLoop:
         if guidance is not None:
             from vtvl_guidance.config import GuidanceConfig
             from vtvl_guidance.mission import Guidance
+            from vtvl_guidance.mission import detection_log as guidance_detection_log
             from vtvl_guidance.model import GuidanceModel
+
+            self._detect["guidance"] = guidance_detection_log()
 
             gcfg = from_flat(GuidanceConfig, {"scheme": guidance, **(guidance_overrides or {})}, source="guidance")
             self.guidance = Guidance(GuidanceModel.from_config(vehicle, Path(config_dir or Path.cwd())), gcfg)
@@ -272,6 +280,8 @@ class ClosedLoop:
             for tick in ticks:
                 s = self.navigator.step(tick)
                 self.nav_states.append(s)
+                if self.nav_kind in FILTERS:  # the filter nodes publish /gnc/events
+                    self.detections += self._detect["nav"].step(s.t_s, s.mode, s.counters)
             if s is None or round(s.t_s * 1e9) != t_ns:
                 raise RuntimeError(f"navigation produced no estimate for tick {t_ns * 1e-9:.3f} s")
             p, v, q, w = as_sent(s.p_n, s.v_n, s.q_nb, s.omega_b)
@@ -296,6 +306,7 @@ class ClosedLoop:
                     [(round(float(s.t_s) * 1e9) * 1e-9, np.array([float(x) for x in s.accel_m_s2])) for s in out.imu],
                 )
                 self.guidance_outputs.append(g)
+                self.detections += self._detect["guidance"].step(t_s, g.phase, g.info)
                 if nf["guidance"].nan(t_s):  # a NaN setpoint, a NaN fire flag (not a fire)
                     nan3 = np.full(3, np.nan)
                     sp = Setpoint("attitude", np.full(4, np.nan), nan3, landing_ignition_s=math.nan)
@@ -308,6 +319,7 @@ class ClosedLoop:
             return
         cmd = self.loop.step(nav, sp)
         self.commands.append(cmd)
+        self.detections += self._detect["control"].step(t_s, cmd.status, cmd.counters)
         self._cmd = np.array([float(x) for x in cmd.moment_b_nm])
         if nf["control"].nan(t_s):
             self._cmd = np.full(3, np.nan)

@@ -53,6 +53,9 @@ GNSS_TOPICS = {"/gnss/fix": "sensor_msgs/msg/NavSatFix", "/gnss/vel": "geometry_
 RANGE_TOPICS = {"/range": "sensor_msgs/msg/Range"}
 NAV_TOPICS = {"/nav/odom": "nav_msgs/msg/Odometry"}
 FILTER_TOPICS = {"/nav/imu_bias": "sensor_msgs/msg/Imu", "/nav/status": "diagnostic_msgs/msg/DiagnosticArray"}
+CONTROL_TOPICS = {"/control/status": "diagnostic_msgs/msg/DiagnosticArray"}
+#: what the GNC nodes detected (vtvl_common.detections): the filter navigation, the guidance, a feedback controller
+GNC_EVENTS_TOPICS = {"/gnc/events": "diagnostic_msgs/msg/DiagnosticArray"}
 GUIDANCE_TOPICS = {
     "/guidance/setpoint": "trajectory_msgs/msg/MultiDOFJointTrajectory",
     "/guidance/status": "diagnostic_msgs/msg/DiagnosticArray",
@@ -305,6 +308,8 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     recorded.update(NAV_TOPICS if with_nav else {})
     recorded.update(FILTER_TOPICS if opts.nav in FILTER_NAVS else {})
     recorded.update(GUIDANCE_TOPICS if with_guid else {})
+    recorded.update(CONTROL_TOPICS if feedback else {})
+    recorded.update(GNC_EVENTS_TOPICS if feedback or with_guid or opts.nav in FILTER_NAVS else {})
     run_params = dict(prep.params["run"])
     run_params.update(
         {
@@ -397,6 +402,8 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
     if node_faults:  # the sim injects the others and lists them in injected_faults; these the nodes act on
         summary["node_faults"] = node_faults
         summary["killed_nodes"] = killed_codes
+    if opts.record and bag.is_dir() and GNC_EVENTS_TOPICS.keys() & recorded.keys():
+        summary["detections"] = _detections(bag)
     if summary.get("sim_time_s"):  # the sim's own figure covers its loop; this one includes process start-up
         summary["real_time_factor_incl_startup"] = summary["sim_time_s"] / wall
     if stop.is_set():
@@ -421,6 +428,16 @@ def run(opts: SilOptions, log=print) -> tuple[int, dict[str, Any]]:
         Path(opts.summary_json).write_text(json.dumps(summary, indent=2))
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
     return rc, summary
+
+
+def _detections(bag: Path) -> list[dict[str, Any]] | str:
+    """What the nodes detected (the bag's /gnc/events), or why it could not be read (the run's outcome stands)."""
+    from vtvl_bringup.record import bag as bagmod
+
+    try:
+        return bagmod.detections(bag)
+    except Exception as exc:  # a damaged bag: the summary says so; replay.py / repair_bag.py say the rest
+        return f"unreadable: {exc}"
 
 
 class _Progress:
@@ -451,6 +468,11 @@ class _Progress:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+
+
+def _detection_line(d: dict[str, Any]) -> str:
+    extra = ", ".join(f"{k} {v}" for k, v in d.items() if k not in ("t_s", "source", "name", "level"))
+    return f"t={d['t_s']:.2f} s: {d['source']} {d['name']}" + (f" ({extra})" if extra else "")
 
 
 def format_summary(s: dict[str, Any]) -> str:
@@ -487,6 +509,22 @@ def format_summary(s: dict[str, Any]) -> str:
         f"faults:     {len(s.get('faults', []))}"
         + "".join(f"\n  - t={x['t_s']:.2f} s: {x['message']}" for x in s.get("faults", [])[:10]),
     ]
+    inj = s.get("injected_faults") or []
+    if inj or s.get("node_faults"):
+        lines.append(
+            f"injected:   {len(inj)} event(s)"
+            + "".join(f"\n  - t={x['t_s']:.2f} s: {x['message']}" for x in inj[:10])
+            + "".join(f"\n  - {x} (node fault: the node acts on it)" for x in s.get("node_faults", []))
+        )
+    det = s.get("detections")
+    if isinstance(det, str):
+        lines.append(f"detected:   {det}")
+    elif det is not None:
+        lines.append(
+            f"detected:   {len(det)} event(s) (/gnc/events)" + "".join(f"\n  - {_detection_line(d)}" for d in det[:12])
+        )
+        if len(det) > 12:
+            lines.append(f"  … {len(det) - 12} more in the summary's detections")
     if s.get("logs"):
         for name, text in s["logs"].items():
             lines.append(f"--- last lines of {name}:\n{text.rstrip()}")

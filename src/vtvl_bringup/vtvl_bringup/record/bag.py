@@ -50,6 +50,7 @@ __all__ = [
     "cdr_stamp_ns",
     "decode_topic",
     "events",
+    "detections",
     "fluid_pressure_arrays",
     "has_leading_stamp",
     "imu_arrays",
@@ -751,6 +752,20 @@ def events(bag: str | os.PathLike, topic: str = "/vehicle/events") -> list[Event
         for st in m.status:
             out.append(Event(_stamp_s(m), st.name, st.message, {kv.key: kv.value for kv in st.values}))
     out.sort(key=lambda e: e.t_s)
+    return out
+
+
+def detections(bag: str | os.PathLike, topic: str = "/gnc/events") -> list[dict[str, Any]]:
+    """What the GNC nodes detected (/gnc/events, ``vtvl_common.detections``), sorted by time: ``t_s``, ``source``
+    (the node), ``name`` (a state, a counter or ``recovered``), ``level`` and the event's values (as recorded:
+    strings). The same keys as ``Detection.as_dict`` of the in-process runner."""
+    out = []
+    for _t, m in decode_topic(bag, topic):
+        for st in m.status:
+            level = st.level[0] if isinstance(st.level, bytes | bytearray) else int(st.level)
+            d = {"t_s": _stamp_s(m), "source": st.message, "name": st.name, "level": level}
+            out.append({**d, **{kv.key: kv.value for kv in st.values}})
+    out.sort(key=lambda d: d["t_s"])
     return out
 
 

@@ -47,6 +47,7 @@ class Flight:
     name: str = ""
     range: dict[str, np.ndarray] = field(default_factory=dict)
     phases: list[tuple[float, float, str]] = field(default_factory=list)  # guidance's (t0, t1, phase)
+    detections: list[dict] = field(default_factory=list)  # the GNC nodes' /gnc/events
 
 
 def load_flight(bag: str | os.PathLike) -> Flight:
@@ -68,6 +69,7 @@ def load_flight(bag: str | os.PathLike) -> Flight:
         name=Path(bag).name,
         range=bagmod.range_arrays(bag) if "/range" in topics else {},
         phases=bagmod.phase_spans(bag) if "/guidance/status" in topics else [],
+        detections=bagmod.detections(bag) if "/gnc/events" in topics else [],
     )
 
 
@@ -310,9 +312,66 @@ def _fig_summary(f: Flight):
     return fig
 
 
+#: rows of the fault timeline, top to bottom
+FAULT_ROWS = ("injected", "sim", "nav", "guidance", "control")
+#: detection level -> marker colour (recovered, warn, error)
+LEVEL_COLORS = {0: "tab:green", 1: "tab:orange", 2: "tab:red"}
+
+
+def _fig_faults(f: Flight):
+    """What was injected and when each node saw it: the altitude (phases shaded) over a timeline with a row per
+    source — the injected faults' windows (/vehicle/events fault_start..fault_end), the sim's lockstep and input
+    faults (``fault`` events), and each node's detections (/gnc/events; red error, orange warning, green recovered)."""
+    fig, (a1, a2) = plt.subplots(
+        2, 1, figsize=(11, 6.5), sharex=True, constrained_layout=True, gridspec_kw={"height_ratios": [1.3, 1]}
+    )
+    _fig_altitude(f, a1)
+    a1.set_xlabel("")
+    y = {r: len(FAULT_ROWS) - 1 - i for i, r in enumerate(FAULT_ROWS)}
+    t_end = float(f.truth["t_s"][-1]) if _has(f.truth) else None
+    open_at: dict[str, float] = {}
+    for ev in f.events:
+        spec = ev.values.get("fault", ev.message)
+        if ev.name == "fault_start":
+            open_at[spec] = ev.t_s
+        elif ev.name == "fault_end" and spec in open_at:
+            a2.plot([open_at.pop(spec), ev.t_s], [y["injected"]] * 2, lw=6, color="tab:purple", solid_capstyle="butt")
+        elif ev.name == "fault":
+            a2.plot(ev.t_s, y["sim"], "x", color="tab:red", ms=6)
+    for t0 in open_at.values():  # to the end of the flight
+        a2.plot([t0, t_end if t_end is not None else t0], [y["injected"]] * 2, lw=6, color="tab:purple")
+    starts = [ev for ev in f.events if ev.name == "fault_start"]
+    for ev in starts[:6]:
+        a2.text(ev.t_s, y["injected"] + 0.25, ev.values.get("fault", ev.message), fontsize=7)
+    labelled = 0
+    for d in f.detections:
+        row = y.get(str(d.get("source")))
+        if row is None:
+            continue
+        level = int(d.get("level", 1))
+        a2.plot(d["t_s"], row, "o", color=LEVEL_COLORS.get(level, "0.4"), ms=5, gid=f"detection:{d['name']}")
+        if labelled < 25 and level > 0:
+            a2.text(d["t_s"], row + 0.2, d["name"], fontsize=6.5, rotation=20)
+            labelled += 1
+    a2.set_yticks(list(y.values()), list(y.keys()))
+    a2.set_ylim(-0.6, len(FAULT_ROWS) - 0.2)
+    a2.set_title(
+        f"Faults: {len(starts)} injected, {sum(ev.name == 'fault' for ev in f.events)} sim fault events, "
+        f"{sum(int(d.get('level', 1)) > 0 for d in f.detections)} detections (/gnc/events)"
+    )
+    a2.set_xlabel("sim time [s]")
+    _finish(a2, "", f.events, labels=False, legend=False)
+    return fig
+
+
 def figures(f: Flight) -> dict:
-    """Name -> matplotlib Figure for every plot (the caller closes them)."""
+    """Name -> matplotlib Figure for every plot (the caller closes them); ``faults`` only for a flight that had
+    one (an injected fault, a sim fault event or a detection)."""
+    extra = {}
+    if f.detections or any(ev.name in ("fault", "fault_start") for ev in f.events):
+        extra["faults"] = _fig_faults(f)
     return {
+        **extra,
         "summary": _fig_summary(f),
         "altitude": _fig_altitude(f),
         "velocity": _fig_velocity(f),

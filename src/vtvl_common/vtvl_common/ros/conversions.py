@@ -19,6 +19,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix, NavSatStatus, Range
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
+from vtvl_common.detections import Detection
 from vtvl_common.quaternion import to_rotmat
 
 WORLD_FRAME = "world"
@@ -189,6 +190,19 @@ def _fmt(v: object) -> str:
     if isinstance(v, float):
         return repr(v)
     return str(v)
+
+
+def detection_msg(d: Detection) -> DiagnosticArray:
+    """/gnc/events: one detection (:mod:`vtvl_common.detections`) — ``name`` = what was detected (a state, a counter
+    or ``recovered``), ``message`` = the node that saw it, ``hardware_id`` = ``vtvl_<node>``; stamped at the tick it
+    was seen; level 1 WARN / 2 ERROR, 0 for a recovery."""
+    m = DiagnosticArray()
+    m.header.stamp = stamp(ns_from_s(d.t_s))
+    st = DiagnosticStatus(name=d.name, message=d.source, hardware_id=f"vtvl_{d.source}")
+    st.level = bytes([d.level])
+    st.values = [KeyValue(key=str(k), value=_fmt(v)) for k, v in d.values.items()]
+    m.status = [st]
+    return m
 
 
 def event_fields(m: DiagnosticArray) -> list[tuple[int, str, str, dict[str, str]]]:

@@ -33,7 +33,7 @@ from vtvl_common.verdict import END_EVENT
 from vtvl_nav.config import NavConfig
 from vtvl_nav.gnss import gnss_sample
 from vtvl_nav.interface import FilterCore
-from vtvl_nav.navigator import Navigator
+from vtvl_nav.navigator import Navigator, detection_log
 from vtvl_nav.outputs import bias_covariances, odom_covariances
 from vtvl_nav.ticks import TickAssembler
 from vtvl_nav.warmup import warm_up
@@ -55,6 +55,8 @@ class NavNode(Node):
         self.odom_pub = self.create_publisher(cv.Odometry, "/nav/odom", q)
         self.bias_pub = self.create_publisher(Imu, "/nav/imu_bias", q)
         self.status_pub = self.create_publisher(DiagnosticArray, "/nav/status", q)
+        self.events_pub = self.create_publisher(DiagnosticArray, "/gnc/events", q)
+        self.detect = detection_log()
         self.create_subscription(Clock, "/clock", self.on_clock, q)
         self.create_subscription(Imu, "/imu", self.on_imu, q)
         self.create_subscription(FluidPressure, "/baro", self.on_baro, q)
@@ -143,6 +145,8 @@ class NavNode(Node):
         self.bias_pub.publish(cv.nav_bias_msg(t_ns, ba, bg, a_cov, g_cov))
         values = {**s.counters, "tick_imu_samples": n_imu}
         self.status_pub.publish(cv.nav_status_msg(t_ns, self.filter_name, s.mode, values))
+        for d in self.detect.step(s.t_s, s.mode, s.counters):
+            self.events_pub.publish(cv.detection_msg(d))
 
 
 def run(name: str, filter_name: str, make_core: Callable[[NavConfig], FilterCore], args=None) -> None:
