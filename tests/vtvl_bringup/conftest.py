@@ -103,10 +103,10 @@ class Msgs:
         )  # fmt: skip
         return self.ser(msg, "sensor_msgs/msg/JointState")
 
-    def events(self, t_ns, name, text, values):
+    def events(self, t_ns, name, text, values, level=0):
         T = self.T
         st = T["diagnostic_msgs/msg/DiagnosticStatus"](
-            level=0, name=name, message=text, hardware_id="vtvl",
+            level=level, name=name, message=text, hardware_id="vtvl",
             values=[T["diagnostic_msgs/msg/KeyValue"](key=k, value=v) for k, v in values.items()],
         )  # fmt: skip
         msg = T["diagnostic_msgs/msg/DiagnosticArray"](header=self.header(t_ns), status=[st])

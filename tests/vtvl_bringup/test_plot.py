@@ -142,3 +142,41 @@ def test_guidance_phases_shaded_on_the_altitude_plot(tmp_path, msgs):
         assert shaded == ["phase:ASCENT", "phase:COAST", "phase:PAD"]
     finally:
         plt.close("all")
+
+
+def test_a_flight_with_faults_gets_its_timeline(tmp_path, msgs):
+    """faults.png: the injected window from fault_start to fault_end, the sim's fault event, and each detection of
+    /gnc/events on its node's row at its time; a flight without any (the other tests) has no such figure."""
+    D = "diagnostic_msgs/msg/DiagnosticArray"
+    with B.BagWriter(tmp_path / "f") as w:
+        w.add_topic("/vehicle/events", D)
+        w.add_topic("/gnc/events", D)
+        for t, name, values in [(1.0, "fault_start", {"fault": "baro:stuck@1"}), (1.5, "fault", {"kind": "x"}),
+                                (2.0, "fault_end", {"fault": "baro:stuck@1"})]:  # fmt: skip
+            w.write("/vehicle/events", round(t * 1e9), msgs.events(round(t * 1e9), name, name, values, level=1))
+        for t, src, name, level, values in [(1.2, "nav", "baro_frozen", 1, {"count": "3"}),
+                                            (1.6, "guidance", "ABORT", 2, {"from": "DESCENT"}),
+                                            (2.5, "nav", "recovered", 0, {"from": "degraded"})]:  # fmt: skip
+            w.write("/gnc/events", round(t * 1e9), msgs.events(round(t * 1e9), name, src, values, level=level))
+    dets = B.detections(tmp_path / "f")
+    assert [(d["t_s"], d["source"], d["name"], d["level"]) for d in dets] == [
+        (pytest.approx(1.2), "nav", "baro_frozen", 1),
+        (pytest.approx(1.6), "guidance", "ABORT", 2),
+        (pytest.approx(2.5), "nav", "recovered", 0),
+    ]
+    assert dets[0]["count"] == "3"
+    figs = P.figures(P.load_flight(tmp_path / "f"))
+    try:
+        ax = figs["faults"].axes[-1]
+        rows = {t.get_text(): t.get_position()[1] for t in ax.get_yticklabels()}
+        marks = {ln.get_gid(): (ln.get_xdata()[0], ln.get_ydata()[0]) for ln in ax.lines if ln.get_gid()}
+        assert marks["detection:baro_frozen"] == (pytest.approx(1.2), rows["nav"])
+        assert marks["detection:ABORT"] == (pytest.approx(1.6), rows["guidance"])
+        assert marks["detection:recovered"] == (pytest.approx(2.5), rows["nav"])
+        bars = [ln for ln in ax.lines if ln.get_linewidth() == 6]
+        assert len(bars) == 1 and list(bars[0].get_xdata()) == [pytest.approx(1.0), pytest.approx(2.0)]
+        assert list(bars[0].get_ydata()) == [rows["injected"]] * 2
+        sim = [ln for ln in ax.lines if ln.get_marker() == "x"]
+        assert len(sim) == 1 and sim[0].get_ydata()[0] == rows["sim"]
+    finally:
+        plt.close("all")
