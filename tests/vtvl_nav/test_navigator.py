@@ -183,6 +183,19 @@ def test_a_gap_in_the_imu_samples_is_integrated_over_the_true_dt():
     assert [s.mode for s in states].count("degraded") == 5  # the ticks in (3.0, 3.1]: no sample
 
 
+def test_an_imu_that_dies_while_aligning_is_degraded_not_an_endless_alignment():
+    """The IMU stops 1.0 s into the 2 s alignment: every later tick is degraded (a detection on the pad), the
+    alignment never finishes; tick 0 (no sample yet, by construction) stays aligning."""
+    ticks, _q, _ = synthetic_pad(3.0, np.array([1.0, 0.0, 0.0, 0.0]), seed=2)
+    dead = [Tick(t.t_s, [s for s in t.imu if s.t_s <= 1.0], list(t.baro)) for t in ticks]
+    nav, states = _run(dead, NavConfig())
+    modes = [s.mode for s in states]
+    k1 = next(k for k, t in enumerate(dead) if t.t_s > 1.0)
+    assert modes[0] == "aligning" and set(modes[1:k1]) == {"aligning"}
+    assert set(modes[k1:]) == {"degraded"} and not nav.initialized
+    assert states[-1].counters["degraded_ticks"] == len(dead) - k1
+
+
 def test_ticks_without_imu_are_published_degraded_with_growing_covariance():
     fl = cached_flight(0)
     k0 = _tick_index(fl, 7.0)

@@ -19,7 +19,8 @@ stamp: IMU, then barometer, then rangefinder), GNSS fixes after them:
   itself stays at ``t_last`` and the next tick continues from the real next sample. When the rate divides
   the tick, ``t_last = t_k`` and nothing extra happens; a shortfall of a period or more (samples lost, or
   the end of the data at touchdown) is not extrapolated (a tick with no sample at all is degraded, below);
-* a tick without any accepted IMU sample (after alignment) is *degraded*: the state is propagated to the
+* a tick without any accepted IMU sample (after the first: also while aligning) is *degraded*: the state is
+  propagated (once aligned) to the
   tick time by holding the last good sample (constant specific force and rate; the covariance grows with
   the IMU noise over the held interval) and published with mode ``"degraded"``;
 * alignment (mode ``"aligning"``) over ``pad.align_time_s`` of stationary data, then mode ``"pad"`` with
@@ -371,10 +372,12 @@ class Navigator:
                 self._on_baro(s)
             else:
                 self._on_range(s)
-        degraded = False
-        if n_imu == 0 and self.initialized:
-            degraded = True
+        # a tick without a usable IMU sample, once the IMU has been heard from (tick 0 has none by construction):
+        # degraded, also while aligning (an IMU that dies on the pad is a detection, not an endless alignment)
+        degraded = n_imu == 0 and (self.initialized or self._t_last_imu is not None)
+        if degraded:
             self.counters["degraded_ticks"] += 1
+        if degraded and self.initialized:
             dt = float(tick.t_s) - self._t_state if self._t_state is not None else 0.0
             if dt > 0.0 and self._last_imu is not None:
                 self.core.predict(dt, *self._last_imu)
