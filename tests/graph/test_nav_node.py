@@ -3,22 +3,14 @@ growing covariance — it does not stop or hang."""
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
-import time
-from pathlib import Path
-
 import numpy as np
 import pytest
-import rclpy
+from _nodes import node_process, spin_until
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
-from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu
 
-from vtvl_bringup.launch.launcher import DomainLease, ros_env
 from vtvl_common.atmosphere import isa_pressure
 from vtvl_common.ros import conversions as cv
 from vtvl_common.ros.qos import LOCKSTEP_QOS
@@ -28,29 +20,9 @@ TICK_NS = 20_000_000
 G = 9.80665
 
 
-def _spin_until(ex, cond, timeout_s, what):
-    t_end = time.monotonic() + timeout_s
-    while not cond():
-        if time.monotonic() > t_end:
-            raise TimeoutError(f"timed out after {timeout_s} s waiting for {what}")
-        ex.spin_once(timeout_sec=0.02)
-
-
 def test_nav_node_goes_degraded_without_imu_and_keeps_publishing(tmp_path):
-    lease = DomainLease()
-    env = ros_env(lease.domain_id)
-    old = {k: os.environ.get(k) for k in env}
-    os.environ.update(env)
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=lease.domain_id)
-    node = rclpy.create_node("nav_node_test", context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    log = open(tmp_path / "nav.log", "w")
-    exe = str(Path(sys.executable).parent / "vtvl_nav_riekf")
-    args = ["--ros-args", "-p", "lockstep.sample_timeout_s:=0.3", "-p", "pad.align_time_s:=0.2"]
-    proc = subprocess.Popen([exe, *args], stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
-    try:
+    params = ["lockstep.sample_timeout_s:=0.3", "pad.align_time_s:=0.2"]
+    with node_process(tmp_path, "vtvl_nav_riekf", params) as (node, ex, proc, _log):
         pubs = {
             "clock": node.create_publisher(Clock, "/clock", LOCKSTEP_QOS),
             "imu": node.create_publisher(Imu, "/imu", LOCKSTEP_QOS),
@@ -67,7 +39,7 @@ def test_nav_node_goes_degraded_without_imu_and_keeps_publishing(tmp_path):
             lambda m: status.__setitem__(cv.stamp_ns(m.header.stamp), m.status[0].message),
             LOCKSTEP_QOS,
         )
-        _spin_until(ex, lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), 30, "the nav node")
+        spin_until(ex, lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), 30, "the nav node")
         p0 = isa_pressure(0.2, 101325.0, 288.15)
         rng = np.random.default_rng(0)
         n_live, n_total = 40, 60  # sensors for 0.8 s, then the IMU and baro go silent (the clock goes on)
@@ -82,28 +54,11 @@ def test_nav_node_goes_degraded_without_imu_and_keeps_publishing(tmp_path):
                 pubs["baro"].publish(cv.baro_msg(t_ns, p0 + rng.normal(0.0, 2.0), 4.0))
             pubs["clock"].publish(cv.clock_msg(t_ns))
             if k <= n_live:  # a healthy tick is answered without waiting on the wall clock
-                _spin_until(ex, lambda t=t_ns: t in odom, 10, f"/nav/odom at tick {k}")
-        _spin_until(ex, lambda: n_total * TICK_NS in odom and n_total * TICK_NS in status, 60, "the degraded ticks")
+                spin_until(ex, lambda t=t_ns: t in odom, 10, f"/nav/odom at tick {k}")
+        spin_until(ex, lambda: n_total * TICK_NS in odom and n_total * TICK_NS in status, 60, "the degraded ticks")
         assert sorted(odom) == [k * TICK_NS for k in range(n_total + 1)]  # every tick, none twice
         assert status[n_live * TICK_NS] == "pad" and status[n_total * TICK_NS] == "degraded"
         var = [odom[k * TICK_NS].pose.covariance[0] + odom[k * TICK_NS].pose.covariance[7] for k in range(n_total + 1)]
         assert all(b > a for a, b in zip(var[n_live + 1 :], var[n_live + 2 :]))  # growing covariance
         assert proc.poll() is None  # still running
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
-        log.close()
-        ex.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
-        lease.close()
-        for k, v in old.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
     assert proc.returncode is not None

@@ -7,25 +7,18 @@ the sim gives tick 0 before the first setpoint, and its short timeout after."""
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 import time
-from contextlib import contextmanager
-from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
+from _nodes import node_process, spin_until
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from vtvl_bringup import paths
-from vtvl_bringup.launch.launcher import DomainLease, ros_env
 from vtvl_common.ros import conversions as cv
 from vtvl_common.ros.qos import LOCKSTEP_QOS
 from vtvl_common.timing import sample_times
@@ -35,53 +28,8 @@ pytestmark = pytest.mark.graph
 G = 9.80665
 
 
-def _spin_until(ex, cond, timeout_s, what):
-    t_end = time.monotonic() + timeout_s
-    while not cond():
-        if time.monotonic() > t_end:
-            raise TimeoutError(f"timed out after {timeout_s} s waiting for {what}")
-        ex.spin_once(timeout_sec=0.02)
-
-
-@contextmanager
 def _node_process(tmp_path, exe_name: str, params: list[str]):
-    """``exe_name`` started with ``params`` on a leased domain, and a test node beside it: ``(node, executor,
-    process, log path)``; the process is stopped (by its pid) and everything torn down on the way out."""
-    lease = DomainLease()
-    env = ros_env(lease.domain_id)
-    old = {k: os.environ.get(k) for k in env}
-    os.environ.update(env)
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=lease.domain_id)
-    node = rclpy.create_node(f"{exe_name}_test", context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    log_path = tmp_path / f"{exe_name}.log"
-    log = open(log_path, "w")
-    exe = str(Path(sys.executable).parent / exe_name)
-    args = ["--ros-args", "-p", f"config_dir:={paths.config_dir()}"]
-    for prm in params:
-        args += ["-p", prm]
-    proc = subprocess.Popen([exe, *args], stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
-    try:
-        yield node, ex, proc, log_path
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
-        log.close()
-        ex.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
-        lease.close()
-        for k, val in old.items():
-            if val is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = val
+    return node_process(tmp_path, exe_name, [f"config_dir:={paths.config_dir()}", *params])
 
 
 def test_guidance_node_goes_on_without_imu_samples_that_were_lost(tmp_path):
@@ -108,8 +56,8 @@ def test_guidance_node_goes_on_without_imu_samples_that_were_lost(tmp_path):
         node.create_subscription(
             MultiDOFJointTrajectory, "/guidance/setpoint", lambda m: setpoints.add(cv.stamp_ns(m.header.stamp)), 10
         )
-        _spin_until(ex, lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), 60, "the guidance node")
-        _spin_until(ex, lambda: node.count_publishers("/guidance/status") >= 1, 60, "the guidance publishers")
+        spin_until(ex, lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), 60, "the guidance node")
+        spin_until(ex, lambda: node.count_publishers("/guidance/status") >= 1, 60, "the guidance publishers")
         p, vel, q, w = np.array([0.0, 0.0, 0.2]), np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3)
         rest = np.array([0.0, 0.0, G])
 
@@ -120,28 +68,28 @@ def test_guidance_node_goes_on_without_imu_samples_that_were_lost(tmp_path):
             pubs["odom"].publish(cv.odom_msg(k * tick_ns, p, vel, q, w))
 
         odom(0)  # tick 0 has no samples
-        _spin_until(ex, lambda: 0 in answered, 10, "tick 0")
+        spin_until(ex, lambda: 0 in answered, 10, "tick 0")
         for ts in window(1):  # a whole tick: answered, nothing missing
             imu(ts)
         odom(1)
-        _spin_until(ex, lambda: tick_ns in answered, 10, "tick 1")
+        spin_until(ex, lambda: tick_ns in answered, 10, "tick 1")
         assert "imu_samples_missing" not in answered[tick_ns]
         # tick 2 lacks its last two samples and nothing newer comes: it holds, then its timeout lets it go
         for ts in window(2)[:-2]:
             imu(ts)
         odom(2)
         t_sent = time.monotonic()
-        _spin_until(ex, lambda: time.monotonic() - t_sent > 1.0, 5, "a second")
+        spin_until(ex, lambda: time.monotonic() - t_sent > 1.0, 5, "a second")
         assert 2 * tick_ns not in answered  # held: the samples may still come (1 s of the 2 s timeout)
         # (the status and the setpoint are two topics: wait for both, a loaded machine delivers them apart)
-        _spin_until(ex, lambda: 2 * tick_ns in answered and 2 * tick_ns in setpoints, 30, "tick 2 after its timeout")
+        spin_until(ex, lambda: 2 * tick_ns in answered and 2 * tick_ns in setpoints, 30, "tick 2 after its timeout")
         assert float(answered[2 * tick_ns]["imu_samples_missing"]) == 2.0
         # tick 3 lacks its first sample, and a sample of tick 4 arrives: the missing one was lost, no timeout needed
         for ts in window(3)[1:]:
             imu(ts)
         odom(3)
         imu(window(4)[0])
-        _spin_until(ex, lambda: 3 * tick_ns in answered, 30, "tick 3")
+        spin_until(ex, lambda: 3 * tick_ns in answered, 30, "tick 3")
         assert float(answered[3 * tick_ns]["imu_samples_missing"]) == 1.0
         assert proc.poll() is None
     # the timeout released tick 2 only: tick 3 went on because a newer sample came, not on the wall clock
@@ -170,8 +118,8 @@ def test_control_node_gives_the_first_setpoint_the_start_up_grace(tmp_path):
             lambda m: status.__setitem__(cv.stamp_ns(m.header.stamp), m.status[0].message),
             LOCKSTEP_QOS,
         )
-        _spin_until(ex, lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), 60, "the control node")
-        _spin_until(ex, lambda: node.count_publishers("/control/cmd") >= 1, 60, "the control publishers")
+        spin_until(ex, lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), 60, "the control node")
+        spin_until(ex, lambda: node.count_publishers("/control/cmd") >= 1, 60, "the control publishers")
         p, vel, q, w = np.array([0.0, 0.0, 0.2]), np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3)
 
         def inputs(k):
@@ -184,20 +132,20 @@ def test_control_node_gives_the_first_setpoint_the_start_up_grace(tmp_path):
 
         inputs(0)  # no setpoint yet: the start-up grace (3 s), not the 0.3 s timeout
         t_sent = time.monotonic()
-        _spin_until(ex, lambda: time.monotonic() - t_sent > 1.5, 5, "1.5 s")
+        spin_until(ex, lambda: time.monotonic() - t_sent > 1.5, 5, "1.5 s")
         assert 0 not in cmds  # five times the short timeout, and still waiting
-        _spin_until(ex, lambda: 0 in cmds and 0 in status, 30, "tick 0 after the start-up grace")
+        spin_until(ex, lambda: 0 in cmds and 0 in status, 30, "tick 0 after the start-up grace")
         assert status[0] == "no_setpoint"
         setpoint(1)  # a setpoint: flown
         # topics are not ordered with each other: let the setpoint land first (given up, it is awaited again only
         # once one has arrived; a tick whose inputs came first would be flown without it)
         t_sp = time.monotonic()
-        _spin_until(ex, lambda: time.monotonic() - t_sp > 0.5, 5, "0.5 s")
+        spin_until(ex, lambda: time.monotonic() - t_sp > 0.5, 5, "0.5 s")
         inputs(1)
-        _spin_until(ex, lambda: tick_ns in cmds and tick_ns in status, 10, "tick 1")
+        spin_until(ex, lambda: tick_ns in cmds and tick_ns in status, 10, "tick 1")
         assert status[tick_ns] == "ok"
         inputs(2)  # then none: the short timeout
-        _spin_until(ex, lambda: 2 * tick_ns in cmds and 2 * tick_ns in status, 30, "tick 2 after the setpoint timeout")
+        spin_until(ex, lambda: 2 * tick_ns in cmds and 2 * tick_ns in status, 30, "tick 2 after the setpoint timeout")
         assert status[2 * tick_ns] == "no_setpoint" and proc.poll() is None
     text = log_path.read_text()
     assert "within 3.0 s" in text and "within 0.3 s" in text

@@ -14,6 +14,7 @@ import pytest
 pytestmark = pytest.mark.graph
 
 rclpy = pytest.importorskip("rclpy")
+from _nodes import spin_until  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
@@ -56,14 +57,6 @@ def ros(monkeypatch, request):
         rclpy.shutdown(context=ctx)
 
 
-def _spin_until(ex, cond, timeout_s, what):
-    t_end = time.monotonic() + timeout_s
-    while not cond():
-        if time.monotonic() > t_end:
-            raise TimeoutError(f"timed out after {timeout_s} s waiting for {what}")
-        ex.spin_once(timeout_sec=0.05)
-
-
 def _stamp(t_ns):
     from builtin_interfaces.msg import Time
 
@@ -86,7 +79,7 @@ def _publish_run(node, ex, n_ticks):
     }
     progress = []
     node.create_subscription(Clock, "/recorder/progress", lambda m: progress.append(m.clock), QOS)
-    _spin_until(ex, lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), 60, "recorder subscriptions")
+    spin_until(ex, lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), 60, "recorder subscriptions")
     sent = []
     for k in range(n_ticks):
         t_ns = k * 20_000_000
@@ -102,7 +95,7 @@ def _publish_run(node, ex, n_ticks):
         sent.append(t_ns)
         ex.spin_once(timeout_sec=0)
     last = _stamp(sent[-1])
-    _spin_until(ex, lambda: bool(progress) and progress[-1] == last, 60, "recorder progress to reach the last tick")
+    spin_until(ex, lambda: bool(progress) and progress[-1] == last, 60, "recorder progress to reach the last tick")
     return sent, progress
 
 
@@ -179,7 +172,7 @@ def test_player_republishes_raw_bytes_in_order(ros, tmp_path):
     cmd = [sys.executable, str(Path(__file__).parents[2] / "scripts" / "replay.py"), str(bag), "--rate", "5",
            "--delay", "0", "--wait-subscribers", "1"]  # fmt: skip
     procs.append(subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=os.environ.copy()))
-    _spin_until(ex, lambda: len(got) >= len(expected), 60, "replayed messages")
+    spin_until(ex, lambda: len(got) >= len(expected), 60, "replayed messages")
     assert procs[-1].wait(timeout=30) == 0, (tmp_path / "player.log").read_text()
     # per topic, identical bytes in recorded order (DDS orders per writer, not across topics)
     for topic in ("/clock", "/imu"):
@@ -197,7 +190,7 @@ def test_a_listed_topic_published_before_the_recorder_matches_is_recorded_whole(
     types = "types:=[rosgraph_msgs/msg/Clock,sensor_msgs/msg/Imu,nav_msgs/msg/Odometry]"
     rec = _start_recorder(procs, bag, tmp_path, ("-p", types))
     clock = node.create_publisher(Clock, "/clock", QOS)
-    _spin_until(ex, lambda: clock.get_subscription_count() >= 1, 60, "the recorder on /clock")
+    spin_until(ex, lambda: clock.get_subscription_count() >= 1, 60, "the recorder on /clock")
     t_end = time.monotonic() + 1.0  # the recorder has long subscribed to what it can: /truth/odom has no writer
     while time.monotonic() < t_end:
         ex.spin_once(timeout_sec=0.05)
@@ -208,7 +201,7 @@ def test_a_listed_topic_published_before_the_recorder_matches_is_recorded_whole(
         od.header.stamp = _stamp(k * 20_000_000)
         odom.publish(od)
     clock.publish(Clock(clock=_stamp(0)))
-    _spin_until(ex, lambda: odom.get_subscription_count() >= 1, 60, "the recorder on /truth/odom")
+    spin_until(ex, lambda: odom.get_subscription_count() >= 1, 60, "the recorder on /truth/odom")
     # the recorder's reader took the writer's durability: a late match still gets the writer's history (in a fresh
     # checkout, numba compiling in every process, a volatile reader matched 1.6 s late lost 81 of 151 commands)
     readers = node.get_subscriptions_info_by_topic("/truth/odom")
