@@ -130,7 +130,14 @@ def test_recorder_sigkill_leaves_readable_bag(ros, tmp_path):
     _sent, _ = _publish_run(node, ex, N_TICKS)
     # the recorder closes a chunk at least every flush_period_s: wait until all of it is on disk
     t_end = time.monotonic() + 30
-    while B.read_info(bag).counts.get("/truth/odom", 0) < N_TICKS:
+
+    def flushed() -> int:
+        try:
+            return B.read_info(bag).counts.get("/truth/odom", 0)
+        except ValueError:  # the file is there but its header is not on disk yet (the first flush is to come)
+            return 0
+
+    while flushed() < N_TICKS:
         assert time.monotonic() < t_end, "recorder did not flush within 30 s"
         time.sleep(0.1)
     rec.kill()
